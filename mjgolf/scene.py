@@ -1,0 +1,233 @@
+r"""Build the MuJoCo model of one golf trial with `mujoco.MjSpec`.
+
+The golfer is composed from the hand-written MJCF files in ``mjcf/``: the iiwa 14
+(``iiwa14.xml``) with the club (``club.xml``) on its flange, riding a mocap-free base on two
+slide joints ``base_x`` and ``base_y``. The tee holds the ball (body ``ball``, free joint ``ball``)
+at the world origin. The terrain is a height field (`mjgolf.terrain`) and the hole is made of
+convex mesh pieces; site ``hole`` marks the centre of the rim.
+
+Physics that every consumer (MuJoCo C, MJX, ``mujoco.rollout``, the viewer) must see is in the
+model itself:
+
+* **Stokes drag** through MuJoCo's inertia-box fluid model with zero density: a body whose
+  equivalent inertia box has mean side :math:`d` feels :math:`f = -3 \pi \beta d\, v`. A solid
+  sphere of radius r has :math:`d = r \sqrt{12/5}`, so :math:`\beta = \alpha m / (3 \pi d)` gives
+  the ball exactly :math:`-\alpha m v`. The arm feels the same tiny viscosity (a few 1e-4 N s/m).
+* **Timestep** 0.5 ms with semi-implicit Euler. The club-ball contact then lasts
+  `contact.N_HALF` = 6 steps (3 ms): stiff enough that the face turns by only a few degrees while
+  it pushes, long enough to be resolved. Free flight gains the Euler error g t h / 2 (3.7 mm after
+  1.5 s). MJX implements fluid drag only with Euler, so every backend uses Euler.
+* **Contacts** only with the ball: every other geom has contype 0 and conaffinity 1, the ball
+  contype 1, so the terrain, tee, club and arm collide with the ball and never with each other.
+  The club head and the terrain carry priority 1, so their contact parameters win.
+"""
+
+from __future__ import annotations
+
+import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import mujoco
+import numpy as np
+
+from mjgolf import contact
+from mjgolf.config import Config, get_preset
+from mjgolf.terrain import LIP_CELLS, Terrain, build_terrain, hole_geometry
+
+MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf"
+ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
+BASE_JOINTS = ("base_x", "base_y")
+HOME_ARM = (0.6, -0.3, 0.6, 1.2, -0.2, -1.3, -1.0)  # rad, also the `home` key of mjcf/iiwa14.xml
+HOME_BASE = (-0.7, -0.7)  # m, behind and left of the tee
+BASE_HALF = (0.30, 0.25, 0.075)  # m, the base platform box; the arm stands on its top
+TEE_HALF = 0.006  # m, half width of the square tee post
+
+# Names stay unprefixed when the arm and club specs are attached; MuJoCo notes that on every compile.
+warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+
+
+@contextmanager
+def _quiet_attach() -> Iterator[None]:
+    """Silence MuJoCo's note about attaching with an empty prefix (names stay unprefixed)."""
+    old = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: None)
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+            yield
+    finally:
+        mujoco.set_mju_user_warning(old)
+
+
+def ball_start(cfg: Config) -> np.ndarray:
+    """World position of the ball's centre on the tee."""
+    return np.array([0.0, 0.0, cfg.ball.tee_height + cfg.ball.radius])
+
+
+def drag_viscosity(cfg: Config) -> float:
+    """The `<option viscosity>` that gives the ball a drag force of exactly -alpha m v."""
+    d_eq = cfg.ball.radius * np.sqrt(12.0 / 5.0)
+    return cfg.sim.drag_alpha * cfg.ball.mass / (3.0 * np.pi * d_eq)
+
+
+def _golfer(spec: mujoco.MjSpec) -> None:
+    arm = mujoco.MjSpec.from_file(str(MJCF_DIR / "iiwa14.xml"))
+    club = mujoco.MjSpec.from_file(str(MJCF_DIR / "club.xml"))
+    bx, by, bz = BASE_HALF
+    base = spec.worldbody.add_body(name="base", pos=[0, 0, 0])
+    base.add_joint(name="base_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], range=[-2.5, 1.0],
+                   damping=50.0, armature=1.0)
+    base.add_joint(name="base_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], range=[-1.5, 1.5],
+                   damping=50.0, armature=1.0)
+    base.add_geom(name="base", type=mujoco.mjtGeom.mjGEOM_BOX, size=[bx, by, bz], pos=[0, 0, bz], mass=40.0,
+                  contype=0, conaffinity=1, condim=1, rgba=[0.3, 0.32, 0.36, 1])
+    with _quiet_attach():
+        arm.site("attachment_site").attach_body(club.body("club"), "", "")
+        frame = base.add_frame(pos=[0, 0, 2 * bz])
+        frame.attach_body(arm.body("link0"), "", "")
+    # The controller compensates gravity (as KUKA's does): gravcomp on every arm and club body.
+    for body in spec.bodies:
+        if body.name not in ("world", "base"):
+            body.gravcomp = 1.0
+    for j in BASE_JOINTS:
+        spec.add_actuator(name=j, target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                          gainprm=[20000.0] + [0] * 9, biasprm=[0, -20000.0, -2500.0] + [0] * 7,
+                          ctrllimited=1, ctrlrange=spec.joint(j).range, forcerange=[-4000, 4000], forcelimited=1)
+
+
+def _ball_and_tee(spec: mujoco.MjSpec, cfg: Config) -> None:
+    b = cfg.ball
+    tee_sd = contact.terrain_contact(0.0, cfg.sim.timestep, b.radius, b.mass)
+    spec.worldbody.add_geom(name="tee", type=mujoco.mjtGeom.mjGEOM_BOX, size=[TEE_HALF, TEE_HALF, b.tee_height / 2],
+                            pos=[0, 0, b.tee_height / 2], contype=0, conaffinity=1, condim=1, priority=1,
+                            solref=list(tee_sd.solref), solimp=list(tee_sd.solimp), rgba=[0.95, 0.95, 0.9, 1])
+    ball = spec.worldbody.add_body(name="ball", pos=ball_start(cfg))
+    ball.add_freejoint(name="ball")
+    ball.add_geom(name="ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[b.radius, 0, 0], mass=b.mass,
+                  contype=1, conaffinity=0, condim=1, friction=[0, 0, 0], rgba=[1, 1, 1, 1])
+    ball.add_camera(name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK, pos=[-2.2, -3.6, 1.2],
+                    xyaxes=[0.85, -0.52, 0, 0.13, 0.21, 0.97])
+
+
+def _club_contact(spec: mujoco.MjSpec, cfg: Config) -> None:
+    head = spec.geom("club_head")
+    sd = contact.club_ball_contact(cfg.ball.restitution, cfg.sim.timestep, head.mass, cfg.ball.mass, cfg.ball.radius)
+    head.solref = [float(v) for v in sd.solref]
+    head.solimp = list(sd.solimp)
+    head.condim = 1
+    head.priority = 1
+
+
+def _options(spec: mujoco.MjSpec, cfg: Config) -> None:
+    spec.modelname = "mjgolf"
+    spec.option.timestep = cfg.sim.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    spec.option.gravity = [0.0, 0.0, -cfg.sim.gravity]
+    spec.option.viscosity = drag_viscosity(cfg)
+    spec.option.density = 0.0
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+    spec.visual.map.zfar = 200.0
+    spec.worldbody.add_light(name="sun", pos=[4, -2, 8], dir=[-0.3, 0.2, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                             diffuse=[0.8, 0.8, 0.8], castshadow=False)
+
+
+def _terrain_geoms(spec: mujoco.MjSpec, cfg: Config, terrain: Terrain) -> None:
+    t = cfg.terrain
+    sd = contact.terrain_contact(t.restitution, cfg.sim.timestep, cfg.ball.radius, cfg.ball.mass)
+    common = dict(contype=0, conaffinity=1, condim=6, priority=1, solref=list(sd.solref), solimp=list(sd.solimp),
+                  friction=[t.friction, 0.005, t.rolling_friction])
+    h = terrain.heights
+    z0, z1 = float(h.min()), float(h.max())
+    xs, ys = terrain.xs, terrain.ys
+    spec.add_hfield(name="terrain", size=[(xs[-1] - xs[0]) / 2, (ys[-1] - ys[0]) / 2, z1 - z0, 0.2],
+                    nrow=h.shape[0], ncol=h.shape[1], userdata=((h - z0) / (z1 - z0)).ravel().tolist())
+    spec.add_material(name="grass", rgba=[0.36, 0.62, 0.3, 1])
+    spec.add_material(name="cup", rgba=[0.85, 0.85, 0.82, 1])
+    spec.worldbody.add_geom(name="terrain", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain",
+                            pos=[(xs[0] + xs[-1]) / 2, (ys[0] + ys[-1]) / 2, z0], material="grass", **common)
+    hx, hy = terrain.hole_xy
+    center = (hx, hy, terrain.hole_z)
+    for piece in hole_geometry(cfg, center, LIP_CELLS * t.resolution):
+        spec.add_mesh(name=piece.name, uservert=(piece.vertices - np.array(center)).ravel().tolist())
+        spec.worldbody.add_geom(name=piece.name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=piece.name,
+                                pos=list(center), material="grass" if "lip" in piece.name else "cup", **common)
+    hole = cfg.hole
+    half = hole.cup_radius + 0.03
+    z_bottom = terrain.hole_z - hole.funnel_height - hole.cup_depth
+    spec.worldbody.add_geom(name="hole_floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, half, 0.02],
+                            pos=[hx, hy, z_bottom - 0.02], material="cup", **common)
+    spec.worldbody.add_site(name="hole", pos=list(center), size=[0.02, 0, 0], rgba=[1, 0.1, 0.1, 1])
+    spec.worldbody.add_camera(name="overview", pos=[-3.0, -6.5, 4.2], xyaxes=[0.87, -0.49, 0, 0.2, 0.36, 0.91])
+
+
+def _home_key(spec: mujoco.MjSpec, cfg: Config) -> None:
+    """The `home` key. qpos order: base_x, base_y, joint1..7, ball (free); ctrl: arm, then base."""
+    for key in list(spec.keys):
+        spec.delete(key)
+    qpos = [*HOME_BASE, *HOME_ARM, *ball_start(cfg), 1.0, 0.0, 0.0, 0.0]
+    spec.add_key(name="home", qpos=qpos, ctrl=[*HOME_ARM, *HOME_BASE])
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled trial scene. `model` has a `home` keyframe; `terrain` is None for strike scenes."""
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec
+    cfg: Config
+    terrain: Terrain | None
+    hole_pos: np.ndarray | None  # (3,) world, centre of the rim
+
+    def reset(self, data: mujoco.MjData) -> None:
+        """Reset `data` to the `home` keyframe and run forward kinematics."""
+        mujoco.mj_resetDataKeyframe(self.model, data, self.model.key("home").id)
+        mujoco.mj_forward(self.model, data)
+
+
+def build_spec(cfg: Config, hole_xy: tuple[float, float] | None, with_terrain: bool = True) -> tuple[mujoco.MjSpec, Terrain | None]:
+    spec = mujoco.MjSpec()
+    _options(spec, cfg)
+    _golfer(spec)
+    _club_contact(spec, cfg)
+    _ball_and_tee(spec, cfg)
+    terrain = None
+    if with_terrain:
+        center = cfg.court.center if hole_xy is None else hole_xy
+        terrain = build_terrain(cfg, center)
+        _terrain_geoms(spec, cfg, terrain)
+    _home_key(spec, cfg)
+    return spec, terrain
+
+
+def build_scene(cfg: Config | None = None, hole_xy: tuple[float, float] | None = None) -> Scene:
+    """Compile the full trial scene for a hole at `hole_xy` (default: the court centre)."""
+    cfg = cfg or get_preset("paper")
+    spec, terrain = build_spec(cfg, hole_xy)
+    model = spec.compile()
+    hole_pos = np.array([*terrain.hole_xy, terrain.hole_z])
+    return Scene(model, spec, cfg, terrain, hole_pos)
+
+
+def build_strike_scene(cfg: Config | None = None) -> Scene:
+    """The arm, club, ball and tee without terrain or hole: the MJX strike scene."""
+    cfg = cfg or get_preset("paper")
+    spec, _ = build_spec(cfg, None, with_terrain=False)
+    return Scene(spec.compile(), spec, cfg, None, None)
+
+
+def write_default_scene(path: Path = MJCF_DIR / "scene.xml", cfg: Config | None = None) -> Path:
+    """Write the self-contained default scene (court-centre hole, terrain seed 0) as MJCF."""
+    cfg = cfg or get_preset("paper")
+    spec, _ = build_spec(cfg, None)
+    header = (
+        "<!-- mjgolf default scene: hole at the court centre, terrain seed 0, preset "
+        f"'{cfg.name}'. Generated by `python -m mjgolf.scene`; edit mjcf/iiwa14.xml, mjcf/club.xml or "
+        "mjgolf/scene.py instead. -->\n"
+    )
+    path.write_text(header + spec.to_xml())
+    return path
