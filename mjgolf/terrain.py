@@ -19,6 +19,7 @@ is levelled at the hole height :math:`z_\mathrm{hole} = h(x_\mathrm{hole}, y_\ma
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,6 +99,21 @@ class Terrain:
         return self.hole_z + s * (self.natural_height(x, y) - self.hole_z)
 
 
+@functools.lru_cache(maxsize=8)
+def _natural_grid(p: TerrainParams, court_center: tuple[float, float], court_half: float):
+    """The grid and its natural heights; shared by every hole on the same terrain."""
+    bumps = BumpField.from_params(p, court_center, court_half)
+    (x0, x1), (y0, y1) = p.x_range, p.y_range
+    xs = np.linspace(x0, x1, int(round((x1 - x0) / p.resolution)) + 1)
+    ys = np.linspace(y0, y1, int(round((y1 - y0) / p.resolution)) + 1)
+    gx, gy = np.meshgrid(xs, ys)
+    w = _smoothstep((np.hypot(gx, gy) - p.flat_radius) / p.blend)
+    natural = w * bumps(gx, gy)
+    for a in (xs, ys, natural):
+        a.setflags(write=False)
+    return bumps, xs, ys, natural
+
+
 def check_hole(cfg: Config, hole_xy: tuple[float, float]) -> tuple[float, float]:
     """Validate a hole position against the court; return it as floats."""
     try:
@@ -117,17 +133,12 @@ def build_terrain(cfg: Config, hole_xy: tuple[float, float]) -> Terrain:
     """Build the height-field grid for a hole at `hole_xy` (validated against the court)."""
     hx, hy = check_hole(cfg, hole_xy)
     p = cfg.terrain
-    bumps = BumpField.from_params(p, cfg.court.center, cfg.court.half_size)
-    (x0, x1), (y0, y1) = p.x_range, p.y_range
-    nx = int(round((x1 - x0) / p.resolution)) + 1
-    ny = int(round((y1 - y0) / p.resolution)) + 1
-    xs = np.linspace(x0, x1, nx)
-    ys = np.linspace(y0, y1, ny)
-    proto = Terrain(xs, ys, np.zeros((ny, nx)), (hx, hy), 0.0, 0.0, bumps, p)
+    bumps, xs, ys, natural = _natural_grid(p, tuple(cfg.court.center), cfg.court.half_size)
+    proto = Terrain(xs, ys, natural, (hx, hy), 0.0, 0.0, bumps, p)
     hole_z = float(proto.natural_height(hx, hy))
-    proto = Terrain(xs, ys, np.zeros((ny, nx)), (hx, hy), hole_z, 0.0, bumps, p)
     gx, gy = np.meshgrid(xs, ys)
-    heights = proto.surface_height(gx, gy)
+    s = _smoothstep((np.hypot(gx - hx, gy - hy) - p.hole_flat_radius) / HOLE_BLEND)
+    heights = hole_z + s * (natural - hole_z)
     hole = cfg.hole
     z_floor = hole_z - hole.funnel_height - hole.cup_depth - 0.3
     r_pit = hole.funnel_top_radius / np.cos(np.pi / hole.segments) + 1.5 * p.resolution
