@@ -77,41 +77,61 @@ def club_ball_contact(
     return SpringDamper(k, b, (-k, -b), SOLIMP_HARD, e_of(b))
 
 
-def _drop_xml(h: float, solref, radius: float, mass: float) -> str:
+def _drop_xml(h: float, solref, radius: float, mass: float, condim: int, friction, cell: float) -> str:
+    """A ball over a flat height field with the terrain's grid spacing `cell`: a ball wider than a
+    cell meets several coincident prisms, which changes the response, so the calibration must see
+    the same geometry."""
     sr = " ".join(f"{v:.10g}" for v in solref)
-    return f"""<mujoco><option timestep="{h}" integrator="Euler"/><worldbody>
-    <geom type="box" size="1 1 0.1" pos="0 0 -0.1" condim="1" solref="{sr}" solimp="0.99 0.999 0.001"/>
-    <body pos="0 0 {radius + 0.3}"><freejoint/><geom type="sphere" size="{radius}" mass="{mass}" condim="1"/></body>
+    fr = " ".join(f"{v:.10g}" for v in friction)
+    elev = " ".join(["0.5"] * 25)
+    return f"""<mujoco><option timestep="{h}" integrator="Euler"/>
+    <asset><hfield name="flat" nrow="5" ncol="5" size="{2 * cell} {2 * cell} 0.1 0.1" elevation="{elev}"/></asset><worldbody>
+    <geom type="hfield" hfield="flat" pos="0 0 -0.05" condim="{condim}" friction="{fr}" priority="1" solref="{sr}"
+    solimp="0.99 0.999 0.001"/>
+    <body pos="{0.3 * cell} {0.2 * cell} {radius + 0.3}"><freejoint/><geom type="sphere" size="{radius}" mass="{mass}" condim="1"/></body>
     </worldbody></mujoco>"""
 
 
 def measure_drop(model: mujoco.MjModel) -> float:
-    """Restitution of a ball dropped on a box: rebound speed over impact speed."""
+    """Restitution of a ball dropped on the ground: peak rebound speed over impact speed.
+
+    The peak (not the speed when the contact list empties) is the rebound: an overdamped contact
+    releases the ball while it is still slightly inside the surface.
+    """
     d = mujoco.MjData(model)
     h = model.opt.timestep
-    v_in = None
-    for _ in range(int(0.6 / h)):
+    v_in, v_up = None, 0.0
+    for _ in range(int(0.8 / h)):
         vz = d.qvel[2]
         mujoco.mj_step(model, d)
         if d.ncon > 0 and v_in is None:
             v_in = -vz
-        if v_in is not None and d.ncon == 0:
-            return float(d.qvel[2] / v_in)
-    return 0.0
+        elif v_in is not None:
+            v_up = max(v_up, float(d.qvel[2]))
+            if d.qvel[2] < 0 and d.ncon == 0:
+                break
+    return v_up / v_in if v_in else 0.0
 
 
 @functools.lru_cache(maxsize=32)
-def terrain_contact(restitution: float, timestep: float, radius: float = 0.06, mass: float = 0.002) -> SpringDamper:
-    """Positive solref (timeconst, dampratio) with the damping ratio calibrated to `restitution`."""
+def terrain_contact(restitution: float, timestep: float, radius: float = 0.06, mass: float = 0.002, condim: int = 6,
+                    friction: tuple[float, float, float] = (1.0, 0.005, 0.006), cell: float = 0.04) -> SpringDamper:
+    """Positive solref (timeconst, dampratio) with the damping ratio calibrated to `restitution`.
+
+    The calibration drop uses the same condim and friction as the real contact: with a pyramidal
+    friction cone the normal response depends on them. Damping ratios above 1 (overdamped) are
+    allowed; a target below what a damping ratio of 10 reaches keeps that value.
+    """
     timeconst = 4.0 * timestep
 
     def e_of(zeta: float) -> float:
-        return measure_drop(mujoco.MjModel.from_xml_string(_drop_xml(timestep, (timeconst, zeta), radius, mass)))
+        xml = _drop_xml(timestep, (timeconst, zeta), radius, mass, condim, friction, cell)
+        return measure_drop(mujoco.MjModel.from_xml_string(xml))
 
-    lo, hi = 0.05, 1.0
-    if e_of(hi) > restitution:  # even critical damping bounces more than asked: keep critical
+    lo, hi = 0.05, 10.0
+    if e_of(hi) > restitution:
         lo = hi
-    for _ in range(30):
+    for _ in range(40):
         if hi - lo < 1e-4:
             break
         z = 0.5 * (lo + hi)

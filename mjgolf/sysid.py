@@ -1,0 +1,686 @@
+"""System identification of the strike: inverse models from the launch velocity to the joint command.
+
+The paper (Sec. III-C-3, IV-C) samples joint-velocity commands ``qdot = (qdot1, qdot2)`` (rad/s; qdot1 is
+the last arm joint, qdot2 the second-last), records the ball's launch velocity ``v = (vx, vy, vz)`` (m/s,
+world frame), and fits inverse models ``v -> qdot``:
+
+* `RansacModel`: two linear models ``qdot_j = a_j . v + b_j`` (j = 1, 2), found with RANSAC, which also
+  labels the bad strikes (club misses, glancing or double hits) as outliers.
+* `MLPModel`: a 3 -> 8 -> 8 -> 2 MLP trained on the RANSAC inliers for 40,960 Adam iterations.
+
+Both follow the `InverseModel` protocol (``name``, ``predict``, ``save``, ``load``); `load_model` loads
+either by the kind stored in the file. `fit_models` fits both on a `StrikeDataset`, saves them and
+reports held-out accuracy. `forward_linear` is the least-squares forward map ``qdot -> v`` on the inliers.
+
+RANSAC details (what "inlier" means here)
+-----------------------------------------
+One RANSAC run fits both joints at once with ``sklearn.linear_model.RANSACRegressor`` (a multi-output
+``LinearRegression``, which is exactly two independent least-squares fits, one per joint), so there is a
+single joint inlier mask. The residual of strike i is the scaled max-norm
+
+    rho_i = max_j |qdot_ij - a_j . v_i - b_j| / t_j,
+
+and strike i is an inlier iff rho_i <= 1, i.e. both joint residuals lie within their thresholds t_j
+(rad/s). Unless given explicitly, the thresholds come from a robust noise scale in two stages:
+
+1. RANSAC with t_j = MAD(qdot_j) (sklearn's default threshold, per joint) gives a preliminary fit;
+2. sigma_j = 1.4826 * MAD(r_j) over its inliers (a consistent estimate of the Gaussian std), and the final
+   RANSAC uses t_j = k * sigma_j with k = ``threshold_sigmas`` (default 3, which keeps 99.7 % of Gaussian
+   inlier noise per joint).
+
+RANSAC is capped at 10,000 trials as in the paper; sklearn stops earlier once the chance of having missed
+an all-inlier sample drops below 1 - ``stop_probability`` (the number run is `RansacModel.n_trials`).
+Strikes with a non-finite launch velocity (allowed for failed strikes in a `StrikeDataset`) are outliers.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+
+from mjgolf.dataset import StrikeDataset
+from mjgolf.errors import DatasetError
+
+FORMAT_VERSION = 1
+MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): sigma = 1.4826 MAD for Gaussian data
+DEFAULT_ITERATIONS = 40_960  # paper Sec. IV-C
+
+
+@runtime_checkable
+class InverseModel(Protocol):
+    """A fitted inverse strike model ``v (m/s) -> qdot (rad/s)``."""
+
+    name: ClassVar[str]
+
+    def predict(self, v: np.ndarray) -> np.ndarray:
+        """Joint command (N, 2) for launch velocities (N, 3); a single (3,) vector gives (2,)."""
+        ...
+
+    def save(self, path: str | Path) -> Path: ...
+
+    @classmethod
+    def load(cls, path: str | Path) -> InverseModel: ...
+
+
+# ----------------------------------------------------------------------------------------------- helpers
+
+
+def _as_batch(x: np.ndarray, dim: int, what: str) -> tuple[np.ndarray, bool]:
+    """Return ``x`` as a float (N, dim) array and whether it was a single (dim,) vector."""
+    x = np.asarray(x, float)
+    if x.shape == (dim,):
+        return x[None, :], True
+    if x.ndim != 2 or x.shape[1] != dim:
+        raise ValueError(f"{what} must have shape ({dim},) or (N, {dim}), got {x.shape}")
+    return x, False
+
+
+def _check_xy(v: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    v, _ = _as_batch(v, 3, "v")
+    qdot, _ = _as_batch(qdot, 2, "qdot")
+    if len(v) != len(qdot):
+        raise ValueError(f"v and qdot have different lengths ({len(v)} != {len(qdot)})")
+    return v, qdot
+
+
+def _atomic_write(path: Path, write: Callable[[Any], None], mode: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    with open(tmp, mode) as f:
+        write(f)
+    tmp.replace(path)
+    return path
+
+
+def _read_model_file(path: str | Path) -> tuple[str, dict[str, Any]]:
+    """Read a model file (JSON or npz) into (kind, fields); raise `DatasetError` if unreadable."""
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"no sysid model at {path}")
+    try:
+        if zipfile.is_zipfile(path):
+            with np.load(path, allow_pickle=False) as z:
+                fields = {k: z[k] for k in z.files}
+            kind = str(fields.get("kind", ""))
+        else:
+            fields = json.loads(path.read_text())
+            if not isinstance(fields, dict):
+                raise ValueError("top level is not a JSON object")
+            kind = str(fields.get("kind", ""))
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
+        raise DatasetError(f"corrupt sysid model {path}: {type(exc).__name__}: {exc}") from exc
+    if not kind:
+        raise DatasetError(f"corrupt sysid model {path}: no 'kind' field")
+    try:
+        version = int(np.asarray(fields.get("format_version", -1)))
+    except (TypeError, ValueError) as exc:
+        raise DatasetError(f"corrupt sysid model {path}: bad format_version ({exc})") from exc
+    if version != FORMAT_VERSION:
+        raise DatasetError(f"sysid model {path} has format version {version}, expected {FORMAT_VERSION}")
+    return kind, fields
+
+
+def _array(fields: dict[str, Any], key: str, shape: tuple[int | None, ...], path: Path) -> np.ndarray:
+    """Field ``key`` as a finite float array of ``shape`` (None = any length); else `DatasetError`."""
+    if key not in fields:
+        raise DatasetError(f"corrupt sysid model {path}: missing {key!r}")
+    try:
+        a = np.asarray(fields[key], dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise DatasetError(f"corrupt sysid model {path}: {key!r} is not numeric ({exc})") from exc
+    ok = a.ndim == len(shape) and all(s is None or s == n for s, n in zip(shape, a.shape, strict=True))
+    if not ok:
+        raise DatasetError(f"corrupt sysid model {path}: {key!r} has shape {a.shape}, expected {shape}")
+    if not np.isfinite(a).all():
+        raise DatasetError(f"corrupt sysid model {path}: {key!r} has non-finite values")
+    return a
+
+
+# ---------------------------------------------------------------------------------------------- RANSAC
+
+
+def _scaled_max_residual(y_true: np.ndarray, y_pred: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """rho_i = max_j |y_ij - yhat_ij| / t_j (RANSAC loss; inlier iff rho_i <= 1)."""
+    return np.max(np.abs(y_true - y_pred) / scale, axis=1)
+
+
+def _mad(x: np.ndarray, axis: int = 0) -> np.ndarray:
+    return np.median(np.abs(x - np.median(x, axis=axis)), axis=axis)
+
+
+@dataclass
+class RansacModel:
+    """RANSAC linear inverse model ``qdot = A v + b`` (A: (2, 3) rad/s per m/s, b: (2,) rad/s).
+
+    Hyperparameters are constructor arguments; `fit` fills ``coef``, ``intercept``, ``threshold`` (t_j,
+    rad/s, the inlier thresholds of the module docstring), ``n_trials``, ``inlier_fraction`` and the
+    training-data ``inlier_mask_`` (not saved).
+    """
+
+    name: ClassVar[str] = "ransac"
+
+    seed: int = 0
+    max_trials: int = 10_000
+    threshold_sigmas: float = 3.0
+    residual_threshold: tuple[float, float] | None = None  # rad/s per joint; None = k sigma (2 stages)
+    stop_probability: float = 0.99
+    coef: np.ndarray | None = None
+    intercept: np.ndarray | None = None
+    threshold: np.ndarray | None = None
+    n_trials: int = 0
+    n_train: int = 0
+    inlier_fraction: float = math.nan
+    inlier_mask_: np.ndarray | None = field(default=None, repr=False)
+
+    def _ransac(self, v: np.ndarray, qdot: np.ndarray, t: np.ndarray) -> Any:
+        from sklearn.linear_model import LinearRegression, RANSACRegressor
+
+        r = RANSACRegressor(
+            LinearRegression(),
+            max_trials=self.max_trials,
+            residual_threshold=1.0,
+            loss=partial(_scaled_max_residual, scale=t),
+            stop_probability=self.stop_probability,
+            random_state=self.seed,
+        )
+        return r.fit(v, qdot)
+
+    def fit(self, v: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """Fit on all strikes (bad strikes become outliers); return the (N,) bool inlier mask.
+
+        Rows with non-finite ``v`` are excluded and count as outliers.
+        """
+        v, qdot = _check_xy(v, qdot)
+        finite = np.isfinite(v).all(axis=1) & np.isfinite(qdot).all(axis=1)
+        vf, qf = v[finite], qdot[finite]
+        if len(vf) < 10:
+            raise DatasetError(f"RANSAC needs at least 10 strikes with a finite launch velocity, got {len(vf)}")
+        floor = 1e-9 + 1e-9 * np.abs(qf).max(axis=0)
+        if self.residual_threshold is not None:
+            t = np.asarray(self.residual_threshold, float)
+            if t.shape != (2,) or not (t > 0).all():
+                raise ValueError(f"residual_threshold must be two positive numbers (rad/s), got {t}")
+        else:
+            pre = self._ransac(vf, qf, np.maximum(_mad(qf), floor))  # stage 1: t_j = MAD(qdot_j)
+            res = (qf - pre.predict(vf))[pre.inlier_mask_]
+            t = np.maximum(self.threshold_sigmas * MAD_TO_SIGMA * _mad(res), floor)  # stage 2: t_j = k sigma_j
+        r = self._ransac(vf, qf, t)
+        self.coef = np.array(r.estimator_.coef_, float).reshape(2, 3)
+        self.intercept = np.array(r.estimator_.intercept_, float).reshape(2)
+        self.threshold = t
+        self.n_trials = int(r.n_trials_)
+        mask = np.zeros(len(v), bool)
+        mask[np.flatnonzero(finite)[r.inlier_mask_]] = True
+        self.inlier_mask_ = mask
+        self.n_train = len(v)
+        self.inlier_fraction = float(mask.mean())
+        return mask
+
+    def _require_fit(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.coef is None or self.intercept is None:
+            raise RuntimeError("RansacModel is not fitted")
+        return self.coef, self.intercept
+
+    def predict(self, v: np.ndarray) -> np.ndarray:
+        """qdot = A v + b: (N, 3) -> (N, 2) rad/s, or (3,) -> (2,)."""
+        coef, intercept = self._require_fit()
+        x, single = _as_batch(v, 3, "v")
+        y = x @ coef.T + intercept
+        return y[0] if single else y
+
+    def residual(self, v: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """Scaled residual rho (N,) of the module docstring for observed strikes (rho <= 1: inlier)."""
+        coef, intercept = self._require_fit()
+        v, qdot = _check_xy(v, qdot)
+        with np.errstate(invalid="ignore"):
+            rho = _scaled_max_residual(qdot, v @ coef.T + intercept, np.asarray(self.threshold))
+        return np.where(np.isfinite(rho), rho, np.inf)
+
+    def inliers(self, v: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """Classify observed strikes with the fitted model and thresholds: (N,) bool, True = inlier."""
+        return self.residual(v, qdot) <= 1.0
+
+    def save(self, path: str | Path) -> Path:
+        """Write a JSON file (floats are written with full precision, so a reload predicts identically)."""
+        coef, intercept = self._require_fit()
+        doc = {
+            "kind": self.name,
+            "format_version": FORMAT_VERSION,
+            "coef": coef.tolist(),
+            "intercept": intercept.tolist(),
+            "threshold": np.asarray(self.threshold).tolist(),
+            "seed": self.seed,
+            "max_trials": self.max_trials,
+            "threshold_sigmas": self.threshold_sigmas,
+            "stop_probability": self.stop_probability,
+            "n_trials": self.n_trials,
+            "n_train": self.n_train,
+            "inlier_fraction": self.inlier_fraction,
+        }
+        text = json.dumps(doc, indent=2)
+        return _atomic_write(Path(path), lambda f: f.write(text), "w")
+
+    @classmethod
+    def load(cls, path: str | Path) -> RansacModel:
+        """Load a file written by `save`; raise `DatasetError` if it is corrupt or not a RANSAC model."""
+        path = Path(path)
+        kind, d = _read_model_file(path)
+        if kind != cls.name:
+            raise DatasetError(f"sysid model {path} is a {kind!r} model, not {cls.name!r}")
+        try:
+            return cls(
+                seed=int(d.get("seed", 0)),
+                max_trials=int(d.get("max_trials", 10_000)),
+                threshold_sigmas=float(d.get("threshold_sigmas", 3.0)),
+                stop_probability=float(d.get("stop_probability", 0.99)),
+                coef=_array(d, "coef", (2, 3), path),
+                intercept=_array(d, "intercept", (2,), path),
+                threshold=_array(d, "threshold", (2,), path),
+                n_trials=int(d.get("n_trials", 0)),
+                n_train=int(d.get("n_train", 0)),
+                inlier_fraction=float(d.get("inlier_fraction", math.nan)),
+            )
+        except (TypeError, ValueError) as exc:
+            raise DatasetError(f"corrupt sysid model {path}: {exc}") from exc
+
+
+# ------------------------------------------------------------------------------------------------- MLP
+
+
+def _glorot(key: Any, n_in: int, n_out: int) -> Any:
+    import jax
+
+    lim = math.sqrt(6.0 / (n_in + n_out))
+    return jax.random.uniform(key, (n_in, n_out), minval=-lim, maxval=lim)
+
+
+def _mlp_forward(params: list[tuple[Any, Any]], x: Any, tanh: Callable[[Any], Any]) -> Any:
+    """h_0 = x; h_{l+1} = tanh(h_l W_l + b_l) for hidden layers; output h_L W_L + b_L (linear)."""
+    for w, b in params[:-1]:
+        x = tanh(x @ w + b)
+    w, b = params[-1]
+    return x @ w + b
+
+
+@dataclass
+class MLPModel:
+    """MLP inverse model 3 -> 8 -> 8 -> 2 (tanh hidden units, linear output), in standardised units.
+
+    With x = (v - mu_v) / s_v and the network f, the prediction is qdot = mu_q + s_q * f(x), where mu, s
+    are the mean and std of the training inputs / targets. Training minimises the full-batch mean
+    squared error in standardised units, (1 / 2N) sum_i ||f(x_i) - (qdot_i - mu_q) / s_q||^2, with Adam
+    (learning rate ``lr`` decayed by a cosine schedule to ``lr * lr_final_ratio``) for ``iterations``
+    steps, all inside one ``jax.jit``-compiled ``jax.lax.scan``. Weights are Glorot-uniform from
+    ``jax.random.PRNGKey(seed)``, biases zero. Training runs in float32; the trained weights are stored as
+    float64 numpy arrays and `predict` runs in numpy (no JAX needed after training).
+    """
+
+    name: ClassVar[str] = "mlp"
+
+    seed: int = 0
+    iterations: int = DEFAULT_ITERATIONS
+    hidden: tuple[int, ...] = (8, 8)
+    lr: float = 1e-2
+    lr_final_ratio: float = 1e-2
+    weights: list[np.ndarray] = field(default_factory=list, repr=False)  # W_0, W_1, ... (n_in, n_out)
+    biases: list[np.ndarray] = field(default_factory=list, repr=False)
+    x_mean: np.ndarray | None = None
+    x_std: np.ndarray | None = None
+    y_mean: np.ndarray | None = None
+    y_std: np.ndarray | None = None
+    final_loss: float = math.nan
+    n_train: int = 0
+
+    def fit(self, v: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """Train on (v, qdot) (normally the RANSAC inliers); return the loss history (iterations,).
+
+        ``history[i]`` is the standardised loss before update i (so ``history[0]`` is the initial loss).
+        """
+        import jax
+        import jax.numpy as jnp
+        import optax
+
+        v, qdot = _check_xy(v, qdot)
+        if not (np.isfinite(v).all() and np.isfinite(qdot).all()):
+            raise ValueError("MLP training data must be finite")
+        if len(v) < 2:
+            raise DatasetError(f"MLP needs at least 2 training strikes, got {len(v)}")
+        if self.iterations < 1:
+            raise ValueError(f"iterations must be >= 1, got {self.iterations}")
+        self.x_mean, self.y_mean = v.mean(0), qdot.mean(0)
+        self.x_std = np.where(v.std(0) > 1e-12, v.std(0), 1.0)
+        self.y_std = np.where(qdot.std(0) > 1e-12, qdot.std(0), 1.0)
+        x = jnp.asarray((v - self.x_mean) / self.x_std, jnp.float32)
+        y = jnp.asarray((qdot - self.y_mean) / self.y_std, jnp.float32)
+
+        sizes = (3, *self.hidden, 2)
+        keys = jax.random.split(jax.random.PRNGKey(self.seed), len(sizes) - 1)
+        params = [(_glorot(k, a, b), jnp.zeros(b)) for k, a, b in zip(keys, sizes[:-1], sizes[1:], strict=True)]
+        schedule = optax.cosine_decay_schedule(self.lr, self.iterations, alpha=self.lr_final_ratio)
+        opt = optax.adam(schedule)
+
+        def loss_fn(p: Any) -> Any:
+            return 0.5 * jnp.mean(jnp.sum((_mlp_forward(p, x, jnp.tanh) - y) ** 2, axis=1))
+
+        def step(carry: Any, _: Any) -> tuple[Any, Any]:
+            p, s = carry
+            loss, g = jax.value_and_grad(loss_fn)(p)
+            upd, s = opt.update(g, s, p)
+            return (optax.apply_updates(p, upd), s), loss
+
+        @jax.jit
+        def train(p: Any) -> tuple[Any, Any, Any]:
+            (p, _), hist = jax.lax.scan(step, (p, opt.init(p)), None, length=self.iterations)
+            return p, hist, loss_fn(p)
+
+        params, hist, final = train(params)
+        self.weights = [np.asarray(w, float) for w, _ in params]
+        self.biases = [np.asarray(b, float) for _, b in params]
+        self.final_loss = float(final)
+        self.n_train = len(v)
+        return np.asarray(hist, float)
+
+    def predict(self, v: np.ndarray) -> np.ndarray:
+        """qdot = mu_q + s_q f((v - mu_v) / s_v): (N, 3) -> (N, 2) rad/s, or (3,) -> (2,)."""
+        if not self.weights or self.x_mean is None or self.x_std is None or self.y_mean is None:
+            raise RuntimeError("MLPModel is not fitted")
+        x, single = _as_batch(v, 3, "v")
+        f = _mlp_forward(list(zip(self.weights, self.biases, strict=True)), (x - self.x_mean) / self.x_std, np.tanh)
+        y = self.y_mean + self.y_std * f
+        return y[0] if single else y
+
+    def save(self, path: str | Path) -> Path:
+        """Write an npz file: W_l, b_l (float64), the standardisation and scalar metadata."""
+        if not self.weights:
+            raise RuntimeError("MLPModel is not fitted")
+        arrays: dict[str, Any] = {
+            "kind": np.array(self.name),
+            "format_version": np.array(FORMAT_VERSION),
+            "activation": np.array("tanh"),
+            "n_layers": np.array(len(self.weights)),
+            "x_mean": self.x_mean,
+            "x_std": self.x_std,
+            "y_mean": self.y_mean,
+            "y_std": self.y_std,
+            "seed": np.array(self.seed),
+            "iterations": np.array(self.iterations),
+            "lr": np.array(self.lr),
+            "lr_final_ratio": np.array(self.lr_final_ratio),
+            "final_loss": np.array(self.final_loss),
+            "n_train": np.array(self.n_train),
+        }
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            arrays[f"W{i}"], arrays[f"b{i}"] = w, b
+        return _atomic_write(Path(path), lambda f: np.savez(f, **arrays), "wb")
+
+    @classmethod
+    def load(cls, path: str | Path) -> MLPModel:
+        """Load a file written by `save`; raise `DatasetError` if it is corrupt or not an MLP model."""
+        path = Path(path)
+        kind, d = _read_model_file(path)
+        if kind != cls.name:
+            raise DatasetError(f"sysid model {path} is a {kind!r} model, not {cls.name!r}")
+        try:
+            if str(d.get("activation", "")) != "tanh":
+                raise DatasetError(f"sysid model {path} has activation {d.get('activation')!r}, expected 'tanh'")
+            n_layers = int(d["n_layers"])
+            if not 1 <= n_layers <= 16:
+                raise DatasetError(f"corrupt sysid model {path}: n_layers = {n_layers}")
+            weights, biases, n_in = [], [], 3
+            for i in range(n_layers):
+                w = _array(d, f"W{i}", (n_in, None), path)
+                n_in = w.shape[1]
+                weights.append(w)
+                biases.append(_array(d, f"b{i}", (n_in,), path))
+            if n_in != 2:
+                raise DatasetError(f"corrupt sysid model {path}: the last layer has {n_in} outputs, not 2")
+            return cls(
+                seed=int(d.get("seed", 0)),
+                iterations=int(d.get("iterations", DEFAULT_ITERATIONS)),
+                hidden=tuple(w.shape[1] for w in weights[:-1]),
+                lr=float(d.get("lr", 1e-2)),
+                lr_final_ratio=float(d.get("lr_final_ratio", 1e-2)),
+                weights=weights,
+                biases=biases,
+                x_mean=_array(d, "x_mean", (3,), path),
+                x_std=_array(d, "x_std", (3,), path),
+                y_mean=_array(d, "y_mean", (2,), path),
+                y_std=_array(d, "y_std", (2,), path),
+                final_loss=float(d.get("final_loss", math.nan)),
+                n_train=int(d.get("n_train", 0)),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            if isinstance(exc, DatasetError):
+                raise
+            raise DatasetError(f"corrupt sysid model {path}: {type(exc).__name__}: {exc}") from exc
+
+
+MODEL_KINDS: dict[str, type[RansacModel] | type[MLPModel]] = {RansacModel.name: RansacModel, MLPModel.name: MLPModel}
+
+
+def load_model(path: str | Path) -> RansacModel | MLPModel:
+    """Load a saved inverse model of any kind (dispatch on the file's ``kind``)."""
+    kind, _ = _read_model_file(path)
+    if kind not in MODEL_KINDS:
+        raise DatasetError(f"sysid model {path} has unknown kind {kind!r}; known: {sorted(MODEL_KINDS)}")
+    return MODEL_KINDS[kind].load(path)
+
+
+# ------------------------------------------------------------------------------------- forward model
+
+
+@dataclass
+class ForwardLinear:
+    """Least-squares forward map v = A qdot + c (A: (3, 2) m/s per rad/s, c: (3,) m/s).
+
+    ``rms`` (3,) is the residual RMS (m/s) per component on the ``n`` strikes it was fitted on.
+    """
+
+    A: np.ndarray
+    c: np.ndarray
+    rms: np.ndarray
+    n: int
+
+    def predict(self, qdot: np.ndarray) -> np.ndarray:
+        """Launch velocity (N, 3) m/s for commands (N, 2) rad/s, or (2,) -> (3,)."""
+        x, single = _as_batch(qdot, 2, "qdot")
+        y = x @ self.A.T + self.c
+        return y[0] if single else y
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"A": self.A.tolist(), "c": self.c.tolist(), "rms": self.rms.tolist(), "n": self.n}
+
+
+def forward_linear(ds: StrikeDataset, inliers: np.ndarray | None = None, seed: int = 0) -> ForwardLinear:
+    """Fit v = A qdot + c by least squares, min sum_i ||v_i - A qdot_i - c||^2, on the ok inlier strikes.
+
+    ``inliers`` (N,) bool defaults to the mask of a `RansacModel` (seeded ``seed``) fitted on ``ds``.
+    """
+    if inliers is None:
+        inliers = RansacModel(seed=seed).fit(ds.v_ball, ds.qdot)
+    sel = np.asarray(inliers, bool) & ds.ok & np.isfinite(ds.v_ball).all(axis=1)
+    if sel.sum() < 3:
+        raise DatasetError(f"forward_linear needs at least 3 ok inlier strikes, got {int(sel.sum())}")
+    design = np.column_stack([ds.qdot[sel], np.ones(sel.sum())])
+    sol, *_ = np.linalg.lstsq(design, ds.v_ball[sel], rcond=None)
+    A, c = sol[:2].T, sol[2]
+    rms = np.sqrt(np.mean((design @ sol - ds.v_ball[sel]) ** 2, axis=0))
+    return ForwardLinear(A=A, c=c, rms=rms, n=int(sel.sum()))
+
+
+# ------------------------------------------------------------------------------------------ fit both
+
+
+@dataclass
+class HeldOutError:
+    """Error e = qdot_pred - qdot_true (rad/s) on ``n`` held-out strikes.
+
+    ``rms`` / ``median`` are per joint (qdot1, qdot2): sqrt(mean e_j^2) and median |e_j|; ``rms_norm`` and
+    ``median_norm`` use the Euclidean norm ||e||. NaN when n = 0.
+    """
+
+    n: int
+    rms: tuple[float, float]
+    median: tuple[float, float]
+    rms_norm: float
+    median_norm: float
+
+    @classmethod
+    def of(cls, pred: np.ndarray, true: np.ndarray) -> HeldOutError:
+        if len(true) == 0:
+            return cls(0, (math.nan, math.nan), (math.nan, math.nan), math.nan, math.nan)
+        e = pred - true
+        norm = np.linalg.norm(e, axis=1)
+        rms = np.sqrt(np.mean(e**2, axis=0))
+        med = np.median(np.abs(e), axis=0)
+        return cls(
+            n=len(e),
+            rms=(float(rms[0]), float(rms[1])),
+            median=(float(med[0]), float(med[1])),
+            rms_norm=float(np.sqrt(np.mean(norm**2))),
+            median_norm=float(np.median(norm)),
+        )
+
+
+@dataclass
+class SysidReport:
+    """Result of `fit_models`.
+
+    ``heldout[name]`` is the error on all held-out ok strikes; ``heldout_inliers[name]`` on those held-out
+    ok strikes that the fitted RANSAC thresholds classify as inliers (the strikes a model can hope to
+    reproduce). Times are wall-clock seconds (the MLP time includes JAX compilation).
+    """
+
+    ransac_path: Path
+    mlp_path: Path
+    report_path: Path
+    n_strikes: int
+    n_fit: int  # strikes given to RANSAC (all strikes except the held-out ok ones)
+    n_holdout: int
+    n_inliers: int
+    inlier_fraction: float  # n_inliers / n_fit
+    inlier_fraction_ok: float  # fraction of the ok strikes in the fit set that are inliers
+    n_mlp_train: int  # ok inliers
+    ransac_trials: int
+    threshold: tuple[float, float]  # rad/s, t_1 and t_2
+    ransac_fit_s: float
+    mlp_fit_s: float
+    mlp_iterations: int
+    mlp_loss_initial: float
+    mlp_loss_final: float
+    heldout: dict[str, HeldOutError]
+    heldout_inliers: dict[str, HeldOutError]
+    forward: ForwardLinear
+    seed: int
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {k: v for k, v in self.__dict__.items() if k not in ("heldout", "heldout_inliers", "forward")}
+        d.update({k: str(getattr(self, k)) for k in ("ransac_path", "mlp_path", "report_path")})
+        d["heldout"] = {k: asdict(v) for k, v in self.heldout.items()}
+        d["heldout_inliers"] = {k: asdict(v) for k, v in self.heldout_inliers.items()}
+        d["forward"] = self.forward.to_dict()
+        return d
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        lines = [
+            f"sysid: {self.n_strikes} strikes, fit on {self.n_fit}, held out {self.n_holdout} ok strikes",
+            f"  RANSAC: {self.n_inliers} inliers ({100 * self.inlier_fraction:.1f}% of the fit strikes, "
+            f"{100 * self.inlier_fraction_ok:.1f}% of the ok ones), thresholds {self.threshold[0]:.3g}, "
+            f"{self.threshold[1]:.3g} rad/s, {self.ransac_trials} trials, {self.ransac_fit_s:.2f} s",
+            f"  MLP: {self.mlp_iterations} iterations on {self.n_mlp_train} ok inliers, loss "
+            f"{self.mlp_loss_initial:.3g} -> {self.mlp_loss_final:.3g}, {self.mlp_fit_s:.2f} s",
+        ]
+        for label, table in (("held-out ok", self.heldout), ("held-out ok inliers", self.heldout_inliers)):
+            for name, e in table.items():
+                lines.append(
+                    f"  {name:6s} {label} (n={e.n}): RMS {e.rms[0]:.3g}, {e.rms[1]:.3g} rad/s; "
+                    f"median |e| {e.median[0]:.3g}, {e.median[1]:.3g} rad/s"
+                )
+        return "\n".join(lines)
+
+
+def split_holdout(ds: StrikeDataset, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Seeded split: ``round(holdout * n_ok)`` random ok strikes are held out; return (fit_idx, hold_idx)."""
+    if not 0.0 <= holdout < 1.0:
+        raise ValueError(f"holdout must lie in [0, 1), got {holdout}")
+    ok_idx = np.flatnonzero(ds.ok)
+    rng = np.random.default_rng(seed)
+    hold = np.sort(rng.permutation(ok_idx)[: int(round(holdout * len(ok_idx)))])
+    fit = np.setdiff1d(np.arange(len(ds)), hold)
+    return fit, hold
+
+
+def fit_models(
+    ds: StrikeDataset,
+    out_dir: str | Path,
+    seed: int = 0,
+    holdout: float = 0.2,
+    iterations: int = DEFAULT_ITERATIONS,
+) -> SysidReport:
+    """Fit `RansacModel` and `MLPModel`, save them in ``out_dir`` and evaluate them on held-out strikes.
+
+    The ok strikes are split (seeded) into ``1 - holdout`` / ``holdout``. RANSAC is fitted on all strikes
+    except the held-out ones (failed strikes included: RANSAC labels them outliers); the MLP is trained on
+    the ok RANSAC inliers. The saved models are these (fitted without the held-out strikes), so the
+    reported accuracy is theirs. Writes ``ransac.json``, ``mlp.npz`` and ``sysid_report.json``.
+    """
+    out = Path(out_dir)
+    fit_idx, hold_idx = split_holdout(ds, holdout, seed)
+    v, q, ok = ds.v_ball[fit_idx], ds.qdot[fit_idx], ds.ok[fit_idx]
+
+    t0 = time.perf_counter()
+    ransac = RansacModel(seed=seed)
+    mask = ransac.fit(v, q)
+    t_ransac = time.perf_counter() - t0
+
+    train = mask & ok
+    t0 = time.perf_counter()
+    mlp = MLPModel(seed=seed, iterations=iterations)
+    hist = mlp.fit(v[train], q[train])
+    t_mlp = time.perf_counter() - t0
+
+    vh, qh = ds.v_ball[hold_idx], ds.qdot[hold_idx]
+    hold_in = ransac.inliers(vh, qh) if len(hold_idx) else np.zeros(0, bool)
+    models: dict[str, RansacModel | MLPModel] = {"ransac": ransac, "mlp": mlp}
+    heldout = {k: HeldOutError.of(m.predict(vh), qh) for k, m in models.items()}
+    heldout_in = {k: HeldOutError.of(m.predict(vh[hold_in]), qh[hold_in]) for k, m in models.items()}
+    fit_mask = np.zeros(len(ds), bool)
+    fit_mask[fit_idx[mask]] = True
+
+    report = SysidReport(
+        ransac_path=ransac.save(out / "ransac.json"),
+        mlp_path=mlp.save(out / "mlp.npz"),
+        report_path=out / "sysid_report.json",
+        n_strikes=len(ds),
+        n_fit=len(fit_idx),
+        n_holdout=len(hold_idx),
+        n_inliers=int(mask.sum()),
+        inlier_fraction=ransac.inlier_fraction,
+        inlier_fraction_ok=float(train.sum() / max(ok.sum(), 1)),
+        n_mlp_train=int(train.sum()),
+        ransac_trials=ransac.n_trials,
+        threshold=(float(ransac.threshold[0]), float(ransac.threshold[1])),  # type: ignore[index]
+        ransac_fit_s=t_ransac,
+        mlp_fit_s=t_mlp,
+        mlp_iterations=iterations,
+        mlp_loss_initial=float(hist[0]),
+        mlp_loss_final=mlp.final_loss,
+        heldout=heldout,
+        heldout_inliers=heldout_in,
+        forward=forward_linear(ds, fit_mask),
+        seed=seed,
+    )
+    text = json.dumps(report.to_dict(), indent=2)
+    _atomic_write(report.report_path, lambda f: f.write(text), "w")
+    return report
