@@ -46,6 +46,7 @@ from mjgolf.stats import method_summary, wilson_interval
 __all__ = ["PAPER_RESULTS", "RunPlan", "build_parser", "main", "plan_run", "run", "summarize"]
 
 PROG = "mjgolf.eval"
+LOCK_NAME = ".lock"
 # "Let the Golf Fly", Sec. IV-C: success rates on 100 trials each
 PAPER_RESULTS: dict[str, tuple[str, int, int]] = {
     "ransac": ("RANSAC (paper)", 19, 100),
@@ -128,7 +129,7 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
     else:
         now = now or _dt.datetime.now(_dt.UTC)
         out = Path(args.out) if args.out is not None else Path("runs") / now.strftime("%Y%m%dT%H%M%SZ")
-        if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        if out.exists() and (not out.is_dir() or any(p.name != LOCK_NAME for p in out.iterdir())):
             raise RunFolderError(f"{out} exists and is not an empty folder; use --resume to complete a run there "
                                  "or choose another --out")
     old = stored["run"] if stored else {}
@@ -323,15 +324,40 @@ def _execute(tasks: list[Task], jobs: int, on_record: Callable[[dict[str, Any]],
             on_record(rec)
 
 
+def _lock_folder(out: Path) -> Any:
+    """Hold an exclusive lock on the run folder (released when the process ends) so that two
+    processes never append to the same results.jsonl."""
+    fh = open(out / LOCK_NAME, "a")
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        return fh
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise RunFolderError(f"another mjgolf.eval process is running in {out}; wait for it or stop it first") from None
+    return fh
+
+
 def run(plan: RunPlan, progress: bool | None = None) -> dict[str, Any]:
     """Execute a plan: write the folder's files, run the missing trials, return the summary."""
+    if not plan.resume:
+        plan.out.mkdir(parents=True, exist_ok=True)
+    lock = _lock_folder(plan.out)
+    try:
+        return _run_locked(plan, progress)
+    finally:
+        lock.close()
+
+
+def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
     from tqdm import tqdm
 
     from mjgolf.trial import trial_seed
 
     out = plan.out
     if not plan.resume:
-        out.mkdir(parents=True, exist_ok=True)
         meta = {"config": plan.cfg.to_dict(), "config_key": plan.cfg.key(), "run": plan.run_args,
                 "jobs": plan.jobs, "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
                 "argv": sys.argv[1:], "mjgolf_version": __version__}
