@@ -78,7 +78,8 @@ def bench_oracle_eval(cfg: Config, holes: np.ndarray, seed: int) -> str:
 
     run_trial("oracle", tuple(holes[0, :2]), cfg, 0, 0)  # first trial pays contact calibration etc.; not timed
     t0 = time.perf_counter()
-    recs = [run_trial("oracle", (float(x), float(y)), cfg, i, trial_seed(seed, i)) for i, (x, y) in enumerate(holes[:, :2])]
+    recs = [run_trial("oracle", (float(x), float(y)), cfg, i, trial_seed(seed, i))
+            for i, (x, y) in enumerate(holes[:, :2])]
     wall = time.perf_counter() - t0
     stages = ["build", "shoot", "simulate", "total"]
     ms = {k: 1e3 * np.array([r["timings"].get(k, np.nan) for r in recs]) for k in stages}

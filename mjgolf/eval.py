@@ -31,6 +31,8 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -312,16 +314,25 @@ def _worker_init() -> None:
 
 
 def _execute(tasks: list[Task], jobs: int, on_record: Callable[[dict[str, Any]], None]) -> None:
-    """Run the tasks in-process (jobs == 1) or on a 'spawn' process pool; call `on_record` for each
-    record in completion order."""
+    """Run the tasks in-process (jobs == 1) or on a pool of 'spawn' worker processes; call
+    `on_record` in this process for each record, in completion order."""
     if jobs <= 1 or len(tasks) <= 1:
         for task in tasks:
             on_record(_run_task(task))
         return
     ctx = mp.get_context("spawn")  # MuJoCo and CasADi hold native state: start workers afresh
-    with ctx.Pool(min(jobs, len(tasks)), initializer=_worker_init) as pool:
-        for rec in pool.imap_unordered(_run_task, tasks, chunksize=1):
-            on_record(rec)
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx, initializer=_worker_init) as ex:
+        futures = [ex.submit(_run_task, task) for task in tasks]
+        try:
+            for fut in as_completed(futures):
+                on_record(fut.result())
+        except BaseException:  # interrupt, a worker's error or a dead worker: stop the others now
+            for fut in futures:
+                fut.cancel()
+            for proc in list((getattr(ex, "_processes", None) or {}).values()):
+                proc.terminate()
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 def _lock_folder(out: Path) -> Any:
@@ -408,6 +419,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MjgolfError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except BrokenProcessPool:
+        where = f" --out {plan.out}" if plan is not None else ""
+        print(f"{PROG}: error: a worker process died (a crash in native code?); finished trials are kept, "
+              f"complete them with --resume{where}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         where = f" --out {plan.out}" if plan is not None else ""
         print(f"\n{PROG}: interrupted; finished trials are kept, complete them with --resume{where}", file=sys.stderr)

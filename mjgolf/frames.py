@@ -78,3 +78,14 @@ def T_world_frame(model: mujoco.MjModel, data: mujoco.MjData, name: str, kind: s
     q = np.empty(4)
     mujoco.mju_mat2Quat(q, s.xmat)
     return _se3(s.xpos, q)
+
+
+def pose_error(T_a: SE3, T_b: SE3) -> tuple[float, float]:
+    r"""(position error m, rotation error rad) between two poses of the same frame.
+
+    :math:`\|p_a - p_b\|` and the angle of :math:`R_a^\top R_b`.
+    """
+    dp = float(np.linalg.norm(T_a.translation() - T_b.translation()))
+    R = T_a.rotation().as_matrix().T @ T_b.rotation().as_matrix()
+    angle = float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+    return dp, angle

@@ -28,8 +28,14 @@ and strike i is an inlier iff rho_i <= 1, i.e. both joint residuals lie within t
    RANSAC uses t_j = k * sigma_j with k = ``threshold_sigmas`` (default 3, which keeps 99.7 % of Gaussian
    inlier noise per joint).
 
-RANSAC is capped at 10,000 trials as in the paper; sklearn stops earlier once the chance of having missed
-an all-inlier sample drops below 1 - ``stop_probability`` (the number run is `RansacModel.n_trials`).
+After RANSAC the model is refined: least squares on the consensus set, re-classification of all strikes
+with that model, repeated until the mask is stable (`RansacModel._refine`); ``coef`` / ``intercept`` are
+the final least-squares fit and ``inlier_mask_`` its inliers.
+
+RANSAC is capped at 10,000 trials as in the paper (``max_trials``). sklearn also stops once the chance
+of never having drawn an all-inlier 4-point sample falls below 1 - ``stop_probability``; even with
+``stop_probability = 1`` (our default) that bound is about 36 / -ln(1 - w^4) trials for inlier ratio w
+(~80 trials at w = 0.8), so the paper's full 10k are not run; `RansacModel.n_trials` is the number run.
 Strikes with a non-finite launch velocity (allowed for failed strikes in a `StrikeDataset`) are outliers.
 """
 
@@ -173,7 +179,7 @@ class RansacModel:
     max_trials: int = 10_000
     threshold_sigmas: float = 3.0
     residual_threshold: tuple[float, float] | None = None  # rad/s per joint; None = k sigma (2 stages)
-    stop_probability: float = 0.99
+    stop_probability: float = 1.0  # run as many trials as sklearn allows (see module docstring)
     coef: np.ndarray | None = None
     intercept: np.ndarray | None = None
     threshold: np.ndarray | None = None
@@ -215,16 +221,33 @@ class RansacModel:
             res = (qf - pre.predict(vf))[pre.inlier_mask_]
             t = np.maximum(self.threshold_sigmas * MAD_TO_SIGMA * _mad(res), floor)  # stage 2: t_j = k sigma_j
         r = self._ransac(vf, qf, t)
-        self.coef = np.array(r.estimator_.coef_, float).reshape(2, 3)
-        self.intercept = np.array(r.estimator_.intercept_, float).reshape(2)
         self.threshold = t
         self.n_trials = int(r.n_trials_)
+        inl = self._refine(vf, qf, r.inlier_mask_)
         mask = np.zeros(len(v), bool)
-        mask[np.flatnonzero(finite)[r.inlier_mask_]] = True
+        mask[np.flatnonzero(finite)[inl]] = True
         self.inlier_mask_ = mask
         self.n_train = len(v)
         self.inlier_fraction = float(mask.mean())
         return mask
+
+    def _refine(self, v: np.ndarray, qdot: np.ndarray, inl: np.ndarray, max_rounds: int = 20) -> np.ndarray:
+        """Least-squares refit on the consensus set, re-classify with the refit model, repeat until stable.
+
+        sklearn's ``inlier_mask_`` is the consensus of the best *minimal-sample* model, whose 4-point
+        fit is noisy; with a tight k-sigma threshold that drops a few percent of the true inliers.
+        Re-classifying with the least-squares model fixes that (a local optimisation step, as in
+        LO-RANSAC). Sets ``coef`` / ``intercept``; returns the final mask.
+        """
+        design = np.column_stack([v, np.ones(len(v))])
+        for _ in range(max_rounds):
+            sol, *_ = np.linalg.lstsq(design[inl], qdot[inl], rcond=None)
+            new = _scaled_max_residual(qdot, design @ sol, self.threshold) <= 1.0  # type: ignore[arg-type]
+            if new.sum() < 4 or np.array_equal(new, inl):
+                break
+            inl = new
+        self.coef, self.intercept = sol[:3].T.copy(), sol[3].copy()
+        return inl
 
     def _require_fit(self) -> tuple[np.ndarray, np.ndarray]:
         if self.coef is None or self.intercept is None:
@@ -282,7 +305,7 @@ class RansacModel:
                 seed=int(d.get("seed", 0)),
                 max_trials=int(d.get("max_trials", 10_000)),
                 threshold_sigmas=float(d.get("threshold_sigmas", 3.0)),
-                stop_probability=float(d.get("stop_probability", 0.99)),
+                stop_probability=float(d.get("stop_probability", 1.0)),
                 coef=_array(d, "coef", (2, 3), path),
                 intercept=_array(d, "intercept", (2,), path),
                 threshold=_array(d, "threshold", (2,), path),
@@ -317,12 +340,15 @@ class MLPModel:
     """MLP inverse model 3 -> 8 -> 8 -> 2 (tanh hidden units, linear output), in standardised units.
 
     With x = (v - mu_v) / s_v and the network f, the prediction is qdot = mu_q + s_q * f(x), where mu, s
-    are the mean and std of the training inputs / targets. Training minimises the full-batch mean
-    squared error in standardised units, (1 / 2N) sum_i ||f(x_i) - (qdot_i - mu_q) / s_q||^2, with Adam
+    are the mean and std of the training inputs / targets. Training minimises the mean squared error in
+    standardised units, L = (1 / 2B) sum_{i in batch} ||f(x_i) - (qdot_i - mu_q) / s_q||^2, with Adam
     (learning rate ``lr`` decayed by a cosine schedule to ``lr * lr_final_ratio``) for ``iterations``
-    steps, all inside one ``jax.jit``-compiled ``jax.lax.scan``. Weights are Glorot-uniform from
-    ``jax.random.PRNGKey(seed)``, biases zero. Training runs in float32; the trained weights are stored as
-    float64 numpy arrays and `predict` runs in numpy (no JAX needed after training).
+    steps on minibatches of ``batch_size`` strikes drawn uniformly with replacement (``None`` or a
+    batch larger than the data = full batch), all inside one ``jax.jit``-compiled ``jax.lax.scan``.
+    Minibatches because a full-batch step on ~4k strikes costs ~0.15-0.4 ms on CPU (40,960 steps: 6-16 s);
+    256 draws x 40,960 steps is still ~2,700 passes over 4k strikes. ``jax.random.PRNGKey(seed)`` seeds
+    the Glorot-uniform weights (biases zero) and the batch draws. Training runs in float32; the trained
+    weights are stored as float64 numpy arrays and `predict` runs in numpy (no JAX needed after training).
     """
 
     name: ClassVar[str] = "mlp"
@@ -330,6 +356,7 @@ class MLPModel:
     seed: int = 0
     iterations: int = DEFAULT_ITERATIONS
     hidden: tuple[int, ...] = (8, 8)
+    batch_size: int | None = 256
     lr: float = 1e-2
     lr_final_ratio: float = 1e-2
     weights: list[np.ndarray] = field(default_factory=list, repr=False)  # W_0, W_1, ... (n_in, n_out)
@@ -338,13 +365,15 @@ class MLPModel:
     x_std: np.ndarray | None = None
     y_mean: np.ndarray | None = None
     y_std: np.ndarray | None = None
-    final_loss: float = math.nan
+    initial_loss: float = math.nan  # full-batch L before training
+    final_loss: float = math.nan  # full-batch L after training
     n_train: int = 0
 
     def fit(self, v: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """Train on (v, qdot) (normally the RANSAC inliers); return the loss history (iterations,).
 
-        ``history[i]`` is the standardised loss before update i (so ``history[0]`` is the initial loss).
+        ``history[i]`` is the minibatch loss L before update i (``history[0]``: at the initial weights);
+        the full-batch losses before and after are ``initial_loss`` and ``final_loss``.
         """
         import jax
         import jax.numpy as jnp
@@ -363,30 +392,37 @@ class MLPModel:
         x = jnp.asarray((v - self.x_mean) / self.x_std, jnp.float32)
         y = jnp.asarray((qdot - self.y_mean) / self.y_std, jnp.float32)
 
+        n = len(v)
+        batch = n if self.batch_size is None or self.batch_size >= n else self.batch_size
         sizes = (3, *self.hidden, 2)
-        keys = jax.random.split(jax.random.PRNGKey(self.seed), len(sizes) - 1)
+        key_data, *keys = jax.random.split(jax.random.PRNGKey(self.seed), len(sizes))
         params = [(_glorot(k, a, b), jnp.zeros(b)) for k, a, b in zip(keys, sizes[:-1], sizes[1:], strict=True)]
         schedule = optax.cosine_decay_schedule(self.lr, self.iterations, alpha=self.lr_final_ratio)
         opt = optax.adam(schedule)
 
-        def loss_fn(p: Any) -> Any:
-            return 0.5 * jnp.mean(jnp.sum((_mlp_forward(p, x, jnp.tanh) - y) ** 2, axis=1))
+        def loss_fn(p: Any, xb: Any, yb: Any) -> Any:
+            return 0.5 * jnp.mean(jnp.sum((_mlp_forward(p, xb, jnp.tanh) - yb) ** 2, axis=1))
 
-        def step(carry: Any, _: Any) -> tuple[Any, Any]:
+        def step(carry: Any, key: Any) -> tuple[Any, Any]:
             p, s = carry
-            loss, g = jax.value_and_grad(loss_fn)(p)
+            if batch == n:
+                xb, yb = x, y
+            else:
+                idx = jax.random.randint(key, (batch,), 0, n)
+                xb, yb = x[idx], y[idx]
+            loss, g = jax.value_and_grad(loss_fn)(p, xb, yb)
             upd, s = opt.update(g, s, p)
             return (optax.apply_updates(p, upd), s), loss
 
         @jax.jit
-        def train(p: Any) -> tuple[Any, Any, Any]:
-            (p, _), hist = jax.lax.scan(step, (p, opt.init(p)), None, length=self.iterations)
-            return p, hist, loss_fn(p)
+        def train(p: Any, key: Any) -> tuple[Any, Any, Any, Any]:
+            (p1, _), hist = jax.lax.scan(step, (p, opt.init(p)), jax.random.split(key, self.iterations))
+            return p1, hist, loss_fn(p, x, y), loss_fn(p1, x, y)
 
-        params, hist, final = train(params)
+        params, hist, initial, final = train(params, key_data)
         self.weights = [np.asarray(w, float) for w, _ in params]
         self.biases = [np.asarray(b, float) for _, b in params]
-        self.final_loss = float(final)
+        self.initial_loss, self.final_loss = float(initial), float(final)
         self.n_train = len(v)
         return np.asarray(hist, float)
 
@@ -414,8 +450,10 @@ class MLPModel:
             "y_std": self.y_std,
             "seed": np.array(self.seed),
             "iterations": np.array(self.iterations),
+            "batch_size": np.array(-1 if self.batch_size is None else self.batch_size),
             "lr": np.array(self.lr),
             "lr_final_ratio": np.array(self.lr_final_ratio),
+            "initial_loss": np.array(self.initial_loss),
             "final_loss": np.array(self.final_loss),
             "n_train": np.array(self.n_train),
         }
@@ -444,9 +482,11 @@ class MLPModel:
                 biases.append(_array(d, f"b{i}", (n_in,), path))
             if n_in != 2:
                 raise DatasetError(f"corrupt sysid model {path}: the last layer has {n_in} outputs, not 2")
+            batch_size = int(d.get("batch_size", -1))
             return cls(
                 seed=int(d.get("seed", 0)),
                 iterations=int(d.get("iterations", DEFAULT_ITERATIONS)),
+                batch_size=None if batch_size < 1 else batch_size,
                 hidden=tuple(w.shape[1] for w in weights[:-1]),
                 lr=float(d.get("lr", 1e-2)),
                 lr_final_ratio=float(d.get("lr_final_ratio", 1e-2)),
@@ -456,6 +496,7 @@ class MLPModel:
                 x_std=_array(d, "x_std", (3,), path),
                 y_mean=_array(d, "y_mean", (2,), path),
                 y_std=_array(d, "y_std", (2,), path),
+                initial_loss=float(d.get("initial_loss", math.nan)),
                 final_loss=float(d.get("final_loss", math.nan)),
                 n_train=int(d.get("n_train", 0)),
             )
@@ -647,7 +688,7 @@ def fit_models(
     train = mask & ok
     t0 = time.perf_counter()
     mlp = MLPModel(seed=seed, iterations=iterations)
-    hist = mlp.fit(v[train], q[train])
+    mlp.fit(v[train], q[train])
     t_mlp = time.perf_counter() - t0
 
     vh, qh = ds.v_ball[hold_idx], ds.qdot[hold_idx]
@@ -674,7 +715,7 @@ def fit_models(
         ransac_fit_s=t_ransac,
         mlp_fit_s=t_mlp,
         mlp_iterations=iterations,
-        mlp_loss_initial=float(hist[0]),
+        mlp_loss_initial=mlp.initial_loss,
         mlp_loss_final=mlp.final_loss,
         heldout=heldout,
         heldout_inliers=heldout_in,
