@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 from mjgolf.config import Config, get_preset, parse_overrides, preset_names
 from mjgolf.errors import MjgolfError
@@ -12,8 +12,13 @@ from mjgolf.errors import MjgolfError
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="paper", help=f"config preset: {', '.join(preset_names())}")
-    parser.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
-                        help="override a config value, e.g. --set ball.radius=0.05 (repeatable)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="GROUP.FIELD=VALUE",
+        help="override a config value, e.g. --set ball.radius=0.05 (repeatable)",
+    )
 
 
 def config_from_args(args: argparse.Namespace) -> Config:

@@ -17,8 +17,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 from mjgolf.errors import ConfigError
 
@@ -153,7 +154,7 @@ def _coerce(value: Any, current: Any, key: str) -> Any:
     if isinstance(current, tuple):
         if not isinstance(value, (list, tuple)) or len(value) != len(current):
             raise ConfigError(f"{key} must be a list of {len(current)} numbers, got {value!r}")
-        return tuple(_coerce(v, c, key) for v, c in zip(value, current))
+        return tuple(_coerce(v, c, key) for v, c in zip(value, current, strict=True))
     if isinstance(current, str):
         return str(value)
     raise ConfigError(f"{key} cannot be overridden")

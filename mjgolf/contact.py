@@ -85,10 +85,12 @@ def _drop_xml(h: float, solref, radius: float, mass: float, condim: int, frictio
     fr = " ".join(f"{v:.10g}" for v in friction)
     elev = " ".join(["0.5"] * 25)
     return f"""<mujoco><option timestep="{h}" integrator="Euler"/>
-    <asset><hfield name="flat" nrow="5" ncol="5" size="{2 * cell} {2 * cell} 0.1 0.1" elevation="{elev}"/></asset><worldbody>
+    <asset><hfield name="flat" nrow="5" ncol="5" size="{2 * cell} {2 * cell} 0.1 0.1" elevation="{elev}"/></asset>
+    <worldbody>
     <geom type="hfield" hfield="flat" pos="0 0 -0.05" condim="{condim}" friction="{fr}" priority="1" solref="{sr}"
     solimp="0.99 0.999 0.001"/>
-    <body pos="{0.3 * cell} {0.2 * cell} {radius + 0.3}"><freejoint/><geom type="sphere" size="{radius}" mass="{mass}" condim="1"/></body>
+    <body pos="{0.3 * cell} {0.2 * cell} {radius + 0.3}"><freejoint/>
+    <geom type="sphere" size="{radius}" mass="{mass}" condim="1"/></body>
     </worldbody></mujoco>"""
 
 
@@ -114,8 +116,15 @@ def measure_drop(model: mujoco.MjModel) -> float:
 
 
 @functools.lru_cache(maxsize=32)
-def terrain_contact(restitution: float, timestep: float, radius: float = 0.06, mass: float = 0.002, condim: int = 6,
-                    friction: tuple[float, float, float] = (1.0, 0.005, 0.006), cell: float = 0.04) -> SpringDamper:
+def terrain_contact(
+    restitution: float,
+    timestep: float,
+    radius: float = 0.06,
+    mass: float = 0.002,
+    condim: int = 6,
+    friction: tuple[float, float, float] = (1.0, 0.005, 0.006),
+    cell: float = 0.04,
+) -> SpringDamper:
     """Positive solref (timeconst, dampratio) with the damping ratio calibrated to `restitution`.
 
     The calibration drop uses the same condim and friction as the real contact: with a pyramidal

@@ -501,13 +501,15 @@ def _ik_failure_reason(pm: PlanningModel, conf: mink.Configuration, coll: mink.C
 
 def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_ball: np.ndarray, cfg: Config,
                posture_cost: float | None = None, q_posture: np.ndarray | None = None,
-               joint7_range: tuple[float, float] | None = None, avoid_collisions: bool = True) -> IKResult:
+               joint7_range: tuple[float, float] | None = None, avoid_collisions: bool = True,
+               seed: np.ndarray | None = None) -> IKResult:
     r"""Differential IK for the goal pose: the face touches the ball at :math:`p_b - r\hat v_0`, normal along v0.
 
     Args:
         model: a scene model (qpos: base_x, base_y, joint1..7, then the ball); only the robot
             joints are solved for, the rest of ``q_start`` is copied through.
-        q_start: initial guess (nq,).
+        q_start: a configuration of ``model`` (nq,); its non-robot coordinates (the ball) are copied
+            into the result.
         v0: desired launch velocity (world, m/s).
         p_ball: ball centre (world, m).
         cfg: the configuration the scene was built from (ball radius, planning model).
@@ -516,6 +518,9 @@ def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_bal
         q_posture: posture target in robot coordinates (9,); default `NOMINAL_Q`.
         joint7_range: bounds of joint 7 at the goal (default: its range less `LIMIT_MARGIN`).
         avoid_collisions: add mink's `CollisionAvoidanceLimit` on `PlanningModel.ik_pairs`.
+        seed: initial guess in robot coordinates (9,); default `NOMINAL_Q`, so that the goal is a
+            function of the target alone (from ``home`` the IK can stall against the limits). Pass
+            ``q_start[:9]`` to start from q_start.
 
     Raises:
         PreHitInfeasible: the IK stalled; the message names the active limits.
@@ -527,7 +532,7 @@ def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_bal
     q_full = np.asarray(q_start, float).copy()
     m = pm.model
     target = T_world_hit(v0, contact_point(p_ball, v0, cfg.ball.radius))
-    conf = mink.Configuration(m, q_full[idx].copy())
+    conf = mink.Configuration(m, np.array(NOMINAL_Q if seed is None else seed, float))
     conf.data.mocap_pos[:] = pm.data.mocap_pos
     conf.update()
     face = mink.FrameTask(frame_name=FACE_SITE, frame_type="site", position_cost=1.0, orientation_cost=1.0)
@@ -807,9 +812,7 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
     lo7, hi7 = pm.model.jnt_range[j7] + np.array([LIMIT_MARGIN, -LIMIT_MARGIN])
     back = backswing_distance / abs(pm.kappa) + APPROACH_SWING  # rad
     j7_range = (lo7 + FOLLOW_THROUGH, hi7 - back) if pm.kappa < 0 else (lo7 + back, hi7 - FOLLOW_THROUGH)
-    seed = q_start.copy()
-    seed[idx] = NOMINAL_Q
-    ik = solve_goal(model, seed, v0, p_ball, cfg, joint7_range=j7_range)
+    ik = solve_goal(model, q_start, v0, p_ball, cfg, joint7_range=j7_range)
     t_ik = time.perf_counter() - t0
 
     t1 = time.perf_counter()

@@ -22,8 +22,9 @@ from mjgolf.cli import add_config_args, config_from_args, run_cli  # noqa: E402
 from mjgolf.errors import ConfigError  # noqa: E402
 
 
-def render_frame(model: mujoco.MjModel, data: mujoco.MjData, camera: str = "overview", width: int = 960,
-                 height: int = 540) -> np.ndarray:
+def render_frame(
+    model: mujoco.MjModel, data: mujoco.MjData, camera: str = "overview", width: int = 960, height: int = 540
+) -> np.ndarray:
     """One RGB frame (height, width, 3) uint8 from a named camera."""
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
         names = [model.camera(i).name for i in range(model.ncam)]
@@ -50,7 +51,9 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(prog="mjgolf.render", description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="scene.png", help="PNG file to write")
-    parser.add_argument("--hole", nargs=2, type=float, metavar=("X", "Y"), help="hole position (m); default court centre")
+    parser.add_argument(
+        "--hole", nargs=2, type=float, metavar=("X", "Y"), help="hole position (m); default court centre"
+    )
     parser.add_argument("--camera", default="overview", help="camera name (overview, follow)")
     parser.add_argument("--width", type=int, default=960)
     parser.add_argument("--height", type=int, default=540)

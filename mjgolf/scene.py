@@ -25,10 +25,10 @@ model itself:
 from __future__ import annotations
 
 import warnings
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import mujoco
 import numpy as np
@@ -85,12 +85,23 @@ def _golfer(spec: mujoco.MjSpec) -> None:
     club = mujoco.MjSpec.from_file(str(MJCF_DIR / "club.xml"))
     bx, by, bz = BASE_HALF
     base = spec.worldbody.add_body(name="base", pos=[0, 0, 0])
-    base.add_joint(name="base_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], range=[-2.5, 1.0],
-                   damping=50.0, armature=1.0)
-    base.add_joint(name="base_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], range=[-1.5, 1.5],
-                   damping=50.0, armature=1.0)
-    base.add_geom(name="base", type=mujoco.mjtGeom.mjGEOM_BOX, size=[bx, by, bz], pos=[0, 0, bz], mass=40.0,
-                  contype=0, conaffinity=1, condim=1, rgba=[0.3, 0.32, 0.36, 1])
+    base.add_joint(
+        name="base_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], range=[-2.5, 1.0], damping=50.0, armature=1.0
+    )
+    base.add_joint(
+        name="base_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], range=[-1.5, 1.5], damping=50.0, armature=1.0
+    )
+    base.add_geom(
+        name="base",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[bx, by, bz],
+        pos=[0, 0, bz],
+        mass=40.0,
+        contype=0,
+        conaffinity=1,
+        condim=1,
+        rgba=[0.3, 0.32, 0.36, 1],
+    )
     with _quiet_attach():
         arm.site("attachment_site").attach_body(club.body("club"), "", "")
         frame = base.add_frame(pos=[0, 0, 2 * bz])
@@ -100,25 +111,58 @@ def _golfer(spec: mujoco.MjSpec) -> None:
         if body.name not in ("world", "base"):
             body.gravcomp = 1.0
     for j in BASE_JOINTS:
-        spec.add_actuator(name=j, target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-                          gainprm=[20000.0] + [0] * 9, biasprm=[0, -20000.0, -2500.0] + [0] * 7,
-                          ctrllimited=1, ctrlrange=spec.joint(j).range, forcerange=[-4000, 4000], forcelimited=1)
+        spec.add_actuator(
+            name=j,
+            target=j,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            gainprm=[20000.0] + [0] * 9,
+            biasprm=[0, -20000.0, -2500.0] + [0] * 7,
+            ctrllimited=1,
+            ctrlrange=spec.joint(j).range,
+            forcerange=[-4000, 4000],
+            forcelimited=1,
+        )
 
 
 def _ball_and_tee(spec: mujoco.MjSpec, cfg: Config) -> None:
     b = cfg.ball
-    tee_sd = contact.terrain_contact(cfg.terrain.restitution, cfg.sim.timestep, b.radius, b.mass, 1, (0.0, 0.0, 0.0),
-                                     cfg.terrain.resolution)
-    spec.worldbody.add_geom(name="tee", type=mujoco.mjtGeom.mjGEOM_BOX, size=[TEE_HALF, TEE_HALF, b.tee_height / 2],
-                            pos=[0, 0, b.tee_height / 2], contype=0, conaffinity=1, condim=1, priority=1,
-                            solref=list(tee_sd.solref), solimp=list(tee_sd.solimp), rgba=[0.95, 0.95, 0.9, 1])
+    tee_sd = contact.terrain_contact(
+        cfg.terrain.restitution, cfg.sim.timestep, b.radius, b.mass, 1, (0.0, 0.0, 0.0), cfg.terrain.resolution
+    )
+    spec.worldbody.add_geom(
+        name="tee",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[TEE_HALF, TEE_HALF, b.tee_height / 2],
+        pos=[0, 0, b.tee_height / 2],
+        contype=0,
+        conaffinity=1,
+        condim=1,
+        priority=1,
+        solref=list(tee_sd.solref),
+        solimp=list(tee_sd.solimp),
+        rgba=[0.95, 0.95, 0.9, 1],
+    )
     ball = spec.worldbody.add_body(name="ball", pos=ball_start(cfg))
     ball.add_freejoint(name="ball")
-    ball.add_geom(name="ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[b.radius, 0, 0], mass=b.mass,
-                  contype=1, conaffinity=0, condim=1, friction=[0, 0, 0], rgba=[1, 1, 1, 1])
-    ball.add_camera(name="follow", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK, pos=[-2.2, -3.6, 1.2],
-                    xyaxes=[0.85, -0.52, 0, 0.13, 0.21, 0.97])
+    ball.add_geom(
+        name="ball",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[b.radius, 0, 0],
+        mass=b.mass,
+        contype=1,
+        conaffinity=0,
+        condim=1,
+        friction=[0, 0, 0],
+        rgba=[1, 1, 1, 1],
+    )
+    ball.add_camera(
+        name="follow",
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK,
+        pos=[-2.2, -3.6, 1.2],
+        xyaxes=[0.85, -0.52, 0, 0.13, 0.21, 0.97],
+    )
 
 
 def _club_contact(spec: mujoco.MjSpec, cfg: Config) -> None:
@@ -140,37 +184,74 @@ def _options(spec: mujoco.MjSpec, cfg: Config) -> None:
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
     spec.visual.map.zfar = 200.0
-    spec.worldbody.add_light(name="sun", pos=[4, -2, 8], dir=[-0.3, 0.2, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                             diffuse=[0.8, 0.8, 0.8], castshadow=False)
+    spec.worldbody.add_light(
+        name="sun",
+        pos=[4, -2, 8],
+        dir=[-0.3, 0.2, -1],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.8, 0.8, 0.8],
+        castshadow=False,
+    )
 
 
 def _terrain_geoms(spec: mujoco.MjSpec, cfg: Config, terrain: Terrain) -> None:
     t = cfg.terrain
     friction = (t.friction, 0.005, t.rolling_friction)
-    sd = contact.terrain_contact(t.restitution, cfg.sim.timestep, cfg.ball.radius, cfg.ball.mass, 6, friction,
-                                 t.resolution)
-    common = dict(contype=0, conaffinity=1, condim=6, priority=1, solref=list(sd.solref), solimp=list(sd.solimp),
-                  friction=list(friction))
+    sd = contact.terrain_contact(
+        t.restitution, cfg.sim.timestep, cfg.ball.radius, cfg.ball.mass, 6, friction, t.resolution
+    )
+    common = dict(
+        contype=0,
+        conaffinity=1,
+        condim=6,
+        priority=1,
+        solref=list(sd.solref),
+        solimp=list(sd.solimp),
+        friction=list(friction),
+    )
     h = terrain.heights
     z0, z1 = float(h.min()), float(h.max())
     xs, ys = terrain.xs, terrain.ys
-    spec.add_hfield(name="terrain", size=[(xs[-1] - xs[0]) / 2, (ys[-1] - ys[0]) / 2, z1 - z0, 0.2],
-                    nrow=h.shape[0], ncol=h.shape[1], userdata=((h - z0) / (z1 - z0)).ravel().tolist())
+    spec.add_hfield(
+        name="terrain",
+        size=[(xs[-1] - xs[0]) / 2, (ys[-1] - ys[0]) / 2, z1 - z0, 0.2],
+        nrow=h.shape[0],
+        ncol=h.shape[1],
+        userdata=((h - z0) / (z1 - z0)).ravel().tolist(),
+    )
     spec.add_material(name="grass", rgba=[0.36, 0.62, 0.3, 1])
     spec.add_material(name="cup", rgba=[0.85, 0.85, 0.82, 1])
-    spec.worldbody.add_geom(name="terrain", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain",
-                            pos=[(xs[0] + xs[-1]) / 2, (ys[0] + ys[-1]) / 2, z0], material="grass", **common)
+    spec.worldbody.add_geom(
+        name="terrain",
+        type=mujoco.mjtGeom.mjGEOM_HFIELD,
+        hfieldname="terrain",
+        pos=[(xs[0] + xs[-1]) / 2, (ys[0] + ys[-1]) / 2, z0],
+        material="grass",
+        **common,
+    )
     hx, hy = terrain.hole_xy
     center = (hx, hy, terrain.hole_z)
     for piece in hole_geometry(cfg, center, LIP_CELLS * t.resolution):
         spec.add_mesh(name=piece.name, uservert=(piece.vertices - np.array(center)).ravel().tolist())
-        spec.worldbody.add_geom(name=piece.name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=piece.name,
-                                pos=list(center), material="grass" if "lip" in piece.name else "cup", **common)
+        spec.worldbody.add_geom(
+            name=piece.name,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=piece.name,
+            pos=list(center),
+            material="grass" if "lip" in piece.name else "cup",
+            **common,
+        )
     hole = cfg.hole
     half = hole.cup_radius + 0.03
     z_bottom = terrain.hole_z - hole.funnel_height - hole.cup_depth
-    spec.worldbody.add_geom(name="hole_floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, half, 0.02],
-                            pos=[hx, hy, z_bottom - 0.02], material="cup", **common)
+    spec.worldbody.add_geom(
+        name="hole_floor",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[half, half, 0.02],
+        pos=[hx, hy, z_bottom - 0.02],
+        material="cup",
+        **common,
+    )
     spec.worldbody.add_site(name="hole", pos=list(center), size=[0.02, 0, 0], rgba=[1, 0.1, 0.1, 1])
     spec.worldbody.add_camera(name="overview", pos=[-3.0, -6.5, 4.2], xyaxes=[0.87, -0.49, 0, 0.2, 0.36, 0.91])
 
@@ -199,7 +280,9 @@ class Scene:
         mujoco.mj_forward(self.model, data)
 
 
-def build_spec(cfg: Config, hole_xy: tuple[float, float] | None, with_terrain: bool = True) -> tuple[mujoco.MjSpec, Terrain | None]:
+def build_spec(
+    cfg: Config, hole_xy: tuple[float, float] | None, with_terrain: bool = True
+) -> tuple[mujoco.MjSpec, Terrain | None]:
     spec = mujoco.MjSpec()
     _options(spec, cfg)
     _golfer(spec)
@@ -230,8 +313,9 @@ def build_strike_scene(cfg: Config | None = None) -> Scene:
     return Scene(compile_spec(spec), spec, cfg, None, None)
 
 
-def write_default_scene(path: Path = MJCF_DIR / "scene.xml", cfg: Config | None = None,
-                        hole_xy: tuple[float, float] | None = None) -> Path:
+def write_default_scene(
+    path: Path = MJCF_DIR / "scene.xml", cfg: Config | None = None, hole_xy: tuple[float, float] | None = None
+) -> Path:
     """Write a self-contained scene as MJCF (default: court-centre hole, terrain seed 0).
 
     The committed ``mjcf/scene.xml`` uses a coarser terrain grid (`DEFAULT_SCENE_RESOLUTION`) than

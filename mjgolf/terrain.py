@@ -124,7 +124,8 @@ def check_hole(cfg: Config, hole_xy: tuple[float, float]) -> tuple[float, float]
     h = cfg.court.half_size
     if not (np.isfinite(x) and np.isfinite(y)) or abs(x - cx) > h + 1e-9 or abs(y - cy) > h + 1e-9:
         raise CourtError(
-            f"hole ({x:g}, {y:g}) is off the court; allowed x in [{cx - h:g}, {cx + h:g}], y in [{cy - h:g}, {cy + h:g}]"
+            f"hole ({x:g}, {y:g}) is off the court; "
+            f"allowed x in [{cx - h:g}, {cx + h:g}], y in [{cy - h:g}, {cy + h:g}]"
         )
     return x, y
 
@@ -180,7 +181,7 @@ def hole_geometry(cfg: Config, center: tuple[float, float, float], lip_width: fl
         d1 = np.array([np.cos(a1), np.sin(a1), 0.0])
         o = np.array([cx, cy, 0.0])
 
-        def ring(r: float, z: float, d: np.ndarray) -> np.ndarray:
+        def ring(r: float, z: float, d: np.ndarray, o: np.ndarray = o) -> np.ndarray:
             return o + r * d + np.array([0.0, 0.0, z])
 
         # lip: flat annulus at the rim height, thickness downwards
@@ -196,6 +197,8 @@ def hole_geometry(cfg: Config, center: tuple[float, float, float], lip_width: fl
         # cup wall: vertical planar slab, thickness outwards
         mid = 0.5 * (d0 + d1)
         mid /= np.linalg.norm(mid)
-        face = np.stack([ring(r_cup, z_bot, d0), ring(r_cup, z_bot, d1), ring(r_cup, z_cup, d1), ring(r_cup, z_cup, d0)])
+        face = np.stack(
+            [ring(r_cup, z_bot, d0), ring(r_cup, z_bot, d1), ring(r_cup, z_cup, d1), ring(r_cup, z_cup, d0)]
+        )
         pieces.append(HolePiece(f"hole_wall_{i}", _prism(face, SLAB * mid)))
     return pieces
