@@ -23,15 +23,17 @@ The stage has four steps; `plan_prehit` runs the first three, `execute_prehit` t
    :math:`\gamma (d - d_{\min}) / \Delta t` on the *step* :math:`\Delta q`, so the IK integrates with
    :math:`\Delta t = 1` (a mink "velocity" limit is then a bound on the step per iteration).
 
-2. **Stand-off** (`backswing`). Joint 7 turns back so that the face centre travels ``distance``
-   metres along its arc away from the ball: :math:`\Delta q_7 = -s/\kappa`, with
+2. **Stand-off** (`backswing`). Joint 7 turns back by :math:`\Delta q_7 = -s/\kappa`, with
    :math:`\kappa = n^\top J_{p,7}` the face-normal speed per unit joint-7 rate (-0.10 m/rad for this
-   club, whose face centre sits 0.10 m from the joint-7 axis). Because the whole club is rigid
-   with respect to the joint-7 axis, the club's stand-off pose, and so its clearance to the ball
-   and the tee, depends only on :math:`v_0` and :math:`s`. For the court's steep launches
+   club, whose face centre sits 0.10 m from the joint-7 axis along the face): the backswing
+   distance :math:`s` is the face's travel along its normal at the rate it has at the ball (the
+   face centre, 0.1011 m from the axis, moves 1.1 % farther along its arc). Because the whole club
+   is rigid with respect to the joint-7 axis, the club's stand-off pose, and so its clearance to
+   the ball and the tee, depends only on :math:`v_0` and :math:`s`. For the court's steep launches
    (about 74 deg elevation) the contact point lies 16 deg from the ball's bottom, 17 mm from the
-   tee top; the tee post then pierces the 60 mm x 50 mm face until the head has swung about
-   45 mm back, hence `DEFAULT_BACKSWING` = 0.06 m.
+   tee top (6 mm for the regulation ball); the tee post then pierces the 60 mm x 50 mm face until
+   the head has swung about 45 mm (paper ball) or 55 mm (regulation ball) back. With
+   `DEFAULT_BACKSWING` = 0.07 m the head clears the tee by at least 14 mm for either ball.
 
 3. **Trajectory** from the start configuration (``home``) to the stand-off, the paper's eq. (5):
    minimum time :math:`T` with :math:`|\dot q_j| \le v_{\max,j}` and no collision. The path is
@@ -121,7 +123,7 @@ POSTURE_COST_ARM = 1e-3
 IK_STEP = (0.05, 0.1)  # max step per iteration: base slides (m), arm joints (rad)
 IK_DAMPING = 1e-6
 LIMIT_MARGIN = 0.05  # rad / m kept from every joint limit at the goal and stand-off
-IK_CLEARANCE = 0.01  # m, d_min of the IK's collision-avoidance limit
+IK_CLEARANCE = 0.015  # m, d_min of the IK's collision-avoidance limit (> PLAN_CLEARANCE)
 IK_DETECTION = 0.05  # m, pairs closer than this enter the IK's QP
 
 # Nominal goal (base_x, base_y, joint1..7) for the court centre: base 1 m beside and 0.5 m behind the
@@ -130,7 +132,7 @@ IK_DETECTION = 0.05  # m, pairs closer than this enter the IK's QP
 NOMINAL_Q = (-0.48, -1.0, 1.43, 1.44, -0.9, -1.11, -0.21, -1.15, -0.29)
 
 # --- Stand-off and path ---------------------------------------------------------------------------
-DEFAULT_BACKSWING = 0.06  # m of face travel along its arc; see the module docstring for why not less
+DEFAULT_BACKSWING = 0.07  # m, s of `backswing` (joint 7 turned back 0.7 rad); see the module docstring for why not less
 FOLLOW_THROUGH = 1.0  # rad of joint-7 range kept beyond the goal in the striking direction
 APPROACH_SWING = 0.6  # rad, joint 7 turned further back at the approach via-point
 RETRACT_DISTANCE = 0.15  # m, retreat via-point: club pulled back along its shaft ...
@@ -149,7 +151,7 @@ A_MAX = dict(zip(ROBOT_JOINTS, (2.0, 2.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0), st
 SAMPLE_DT = 0.01  # s, spacing of the stored trajectory samples
 
 # --- Execution ------------------------------------------------------------------------------------
-SETTLE_QVEL = 1e-3  # rad/s (m/s for the base): the robot has settled when every joint is slower
+SETTLE_QVEL = 1e-4  # rad/s (m/s for the base): the robot has settled when every joint is slower
 SETTLE_HOLD = 0.05  # s the speeds must stay below SETTLE_QVEL
 MAX_SETTLE = 3.0  # s of holding at most
 
@@ -176,6 +178,7 @@ class PlanningModel:
     ik_pairs: list[tuple[list[str], list[str]]]  # name groups for mink.CollisionAvoidanceLimit
     clearance_pairs: np.ndarray  # (P, 2) geom ids checked along paths
     rates: np.ndarray  # (P, 9) W_kj: bound of |d dist_k / d q_j| (m per rad, or m per m for the slides)
+    env: np.ndarray  # (P,) bool: the pair is robot or club against the ball, the tee or the ground
     kappa: float  # face-normal rate of joint 7 (m/rad; -0.10 for this club, constant as the club is rigid)
     _bounds: dict = field(default_factory=dict, repr=False)
 
@@ -239,7 +242,9 @@ def planning_model(cfg: Config) -> PlanningModel:
     ids = mink.CollisionAvoidanceLimit(model=model, geom_pairs=path_groups).geom_id_pairs
     pairs = np.array(sorted(ids), dtype=int)
 
-    pm = PlanningModel(model, data, cfg, common, pairs, _pair_rates(model, pairs), -0.1)
+    env_ids = {model.geom(n).id for n in ("ball", "tee", "ground")}
+    env = np.array([bool({int(a), int(b)} & env_ids) for a, b in pairs])
+    pm = PlanningModel(model, data, cfg, common, pairs, _pair_rates(model, pairs), env, -0.1)
     pm.set_ball(ball_start(cfg))
     q_nom = np.array(NOMINAL_Q)
     pm.kappa = face_normal_rate(model, q_nom)
@@ -320,29 +325,39 @@ def _lower_bounds(pm: PlanningModel, q: np.ndarray) -> np.ndarray:
 
 
 def _exact(pm: PlanningModel, k: int, distmax: float) -> float:
+    """min(distance, distmax) of pair k. ``mj_geomDistance`` returns distmax for any distance below a
+    negative distmax, so the cap passed to it is kept positive."""
     g1, g2 = pm.clearance_pairs[k]
-    return float(mujoco.mj_geomDistance(pm.model, pm.data, int(g1), int(g2), distmax, pm._bounds.setdefault(
-        "fromto", np.empty(6))))
+    fromto = pm._bounds.setdefault("fromto", np.empty(6))
+    dist = mujoco.mj_geomDistance(pm.model, pm.data, int(g1), int(g2), max(distmax, 1e-4), fromto)
+    return float(min(dist, distmax))
 
 
-def _check(pm: PlanningModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, int]:
-    """Distances of all pairs at q: (lower bounds, which are exact, min distance capped at DIST_MAX, its pair).
+def _check(pm: PlanningModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Distances of all pairs at q: (lower bounds, which are exact, minima, their pairs).
 
-    Exact distances are computed in increasing order of the bounds until the bound exceeds the
-    smallest distance found, so the minimum is exact; the other entries are valid lower bounds.
+    Minima (capped at `DIST_MAX`) and pair indices (-1: none within the cap) are for all pairs and
+    for the environment pairs (`PlanningModel.env`). Exact distances are computed in increasing
+    order of the bounds until a bound exceeds the minimum of its category, so both minima are
+    exact; the other entries are valid lower bounds.
     """
     lb = _lower_bounds(pm, q)
     tight = np.zeros(len(lb), bool)
-    best, arg = DIST_MAX, -1
+    best, arg = np.full(2, DIST_MAX), np.full(2, -1)  # [all, env]
     for k in np.argsort(lb):
-        if lb[k] >= best:
+        cat = int(pm.env[k])
+        if lb[k] >= best[1]:
             break
-        dist = _exact(pm, int(k), best)
+        if lb[k] >= best[0] and not cat:
+            continue
+        dist = _exact(pm, int(k), float(best[cat]))
         lb[k] = max(lb[k], dist)
-        if dist < best:
+        if dist < best[cat]:
             tight[k] = True
-            best, arg = dist, int(k)
-    return lb, tight, float(best), arg
+            best[cat], arg[cat] = dist, k
+            if dist < best[0]:
+                best[0], arg[0] = dist, k
+    return lb, tight, best, arg
 
 
 def _advance(pm: PlanningModel, dist: np.ndarray, tight: np.ndarray, travel) -> float:
@@ -371,23 +386,42 @@ class _SegmentTravel:
             return np.where(self.L > 0, np.maximum(budget, 0.0) / self.L, np.inf)
 
 
-def clearance(pm: PlanningModel, q: np.ndarray) -> tuple[float, int]:
+def clearance(pm: PlanningModel, q: np.ndarray, env: bool = False) -> tuple[float, int]:
     """Smallest signed distance over `pm.clearance_pairs` at robot configuration q, capped at `DIST_MAX`.
 
-    Returns (distance m, index of the closest pair or -1 if all are beyond `DIST_MAX`).
+    Returns (distance m, index of the closest pair or -1 if all are beyond `DIST_MAX`); with
+    ``env`` only over the robot and club against the ball, the tee and the ground.
     """
     _, _, best, arg = _check(pm, q)
-    return best, arg
+    return float(best[int(env)]), int(arg[int(env)])
 
 
 @dataclass(frozen=True)
 class ClearanceReport:
-    """Minimum clearance along a path and the pair that attains it."""
+    """Minimum clearance along a path and the pairs that attain it."""
 
-    min_distance: float  # m, smallest checked distance (capped at DIST_MAX)
+    min_distance: float  # m, smallest checked distance over all pairs (capped at DIST_MAX)
     pair: str  # "geom/geom" of the closest pair ("" if none within DIST_MAX)
+    min_env: float  # m, the same over the robot and club against the ball, the tee and the ground
+    env_pair: str
     certified: float  # m, a lower bound of every pair's distance anywhere along the path
     checks: int  # number of configurations checked
+
+
+class _Minimum:
+    """Running minima over checks, for all pairs and for the environment pairs."""
+
+    def __init__(self, pm: PlanningModel):
+        self.pm, self.best, self.arg, self.checks = pm, np.full(2, np.inf), np.full(2, -1), 0
+
+    def add(self, best: np.ndarray, arg: np.ndarray) -> None:
+        self.checks += 1
+        better = best < self.best
+        self.best[better], self.arg[better] = best[better], arg[better]
+
+    def report(self, certified: float) -> ClearanceReport:
+        names = [self.pm.pair_name(int(a)) if a >= 0 else "" for a in self.arg]
+        return ClearanceReport(float(self.best[0]), names[0], float(self.best[1]), names[1], certified, self.checks)
 
 
 def segment_clearance(pm: PlanningModel, qa: np.ndarray, qb: np.ndarray,
@@ -402,19 +436,17 @@ def segment_clearance(pm: PlanningModel, qa: np.ndarray, qb: np.ndarray,
     qa, qb = np.asarray(qa, float), np.asarray(qb, float)
     travel = _SegmentTravel(pm, qa, qb)
     ds_min = MIN_ADVANCE / max(float(travel.L.max()), 1e-12)
-    s, best, arg, cert, n = 0.0, np.inf, -1, np.inf, 0
+    s, cert, acc = 0.0, np.inf, _Minimum(pm)
     while True:
-        dist, tight, d_min, k = _check(pm, qa + s * (qb - qa))
-        n += 1
-        if d_min < best:
-            best, arg = d_min, k
-        if d_min < stop_below or s >= 1.0:
-            cert = min(cert, d_min)
+        dist, tight, best, arg = _check(pm, qa + s * (qb - qa))
+        acc.add(best, arg)
+        if best[0] < stop_below or s >= 1.0:
+            cert = min(cert, float(best[0]))
             break
         ds = min(max(_advance(pm, dist, tight, travel), ds_min), 1.0 - s)
         cert = min(cert, float(np.min(dist - travel.L * ds)))
         s = 1.0 if s + ds >= 1.0 - 1e-12 else s + ds
-    return ClearanceReport(best, pm.pair_name(arg) if arg >= 0 else "", cert, n)
+    return acc.report(cert)
 
 
 class _SampleTravel:
@@ -441,20 +473,18 @@ def path_clearance(pm: PlanningModel, qs: np.ndarray) -> ClearanceReport:
     """
     qs = np.asarray(qs, float)
     travel = _SampleTravel(pm, qs)
-    i, best, arg, cert, n = 0, np.inf, -1, np.inf, 0
+    i, cert, acc = 0, np.inf, _Minimum(pm)
     while True:
         travel.i = i
-        dist, tight, d_min, k = _check(pm, qs[i])
-        n += 1
-        if d_min < best:
-            best, arg = d_min, k
+        dist, tight, best, arg = _check(pm, qs[i])
+        acc.add(best, arg)
         if i == len(qs) - 1:
-            cert = min(cert, d_min)
+            cert = min(cert, float(best[0]))
             break
         j = min(i + max(int(_advance(pm, dist, tight, travel)), 1), len(qs) - 1)
         cert = min(cert, float(np.min(dist - (travel.E[j] - travel.E[i]))))
         i = j
-    return ClearanceReport(best, pm.pair_name(arg) if arg >= 0 else "", cert, n)
+    return acc.report(cert)
 
 
 # ==================================================================================================
@@ -592,9 +622,10 @@ def face_normal_rate(model: mujoco.MjModel, q: np.ndarray, joint: str = "joint7"
 
 def backswing(model: mujoco.MjModel, q_goal: np.ndarray, distance: float = DEFAULT_BACKSWING,
               joint: str = "joint7") -> np.ndarray:
-    r"""The stand-off configuration: `joint` turned back so the face travels `distance` m along its arc.
+    r"""The stand-off configuration: `joint` turned back by distance / |kappa| rad, away from the ball.
 
-    :math:`q_{\text{stand-off}} = q_{\text{goal}} - (s/\kappa)\, e_{\text{joint}}`, see `face_normal_rate`.
+    :math:`q_{\text{stand-off}} = q_{\text{goal}} - (s/\kappa)\, e_{\text{joint}}`, see `face_normal_rate`:
+    s is the face's travel along its normal at the impact rate (for joint 7 of this club, 0.1 m per rad).
     """
     kappa = face_normal_rate(model, q_goal, joint)
     if abs(kappa) < 1e-3:
@@ -704,7 +735,7 @@ class PreHitResult:
 
     v0: np.ndarray  # (3,) desired launch velocity, world m/s
     p_ball: np.ndarray  # (3,) ball centre used for the target, world m
-    backswing_distance: float  # m of face travel along its arc
+    backswing_distance: float  # m, s of `backswing`
     q_start: np.ndarray  # (nq,)
     q_goal: np.ndarray  # (nq,) face touching the ball
     q_standoff: np.ndarray  # (nq,) the end of the trajectory
@@ -722,6 +753,7 @@ class PreHitResult:
     ball_disturbance_m: float | None = None  # m, ball displacement during the execution
     settled: bool | None = None  # joint speeds fell below SETTLE_QVEL within MAX_SETTLE
     settle_time: float | None = None  # s (simulated) of holding after the trajectory
+    tracking_err: float | None = None  # max over the trajectory and joints of |q - q_ref| (rad, m for the base)
     exec_sim_time: float | None = None  # s (simulated), trajectory plus settling
     exec_wall_time: float | None = None  # s (host)
 
@@ -777,6 +809,33 @@ def _retreat_pose(pm: PlanningModel, q_app: np.ndarray) -> np.ndarray | None:
     return None
 
 
+def _merge(reports: Sequence[ClearanceReport]) -> ClearanceReport:
+    """The clearance of a path from those of its segments."""
+    lo = min(reports, key=lambda r: r.min_distance)
+    lo_env = min(reports, key=lambda r: r.min_env)
+    return ClearanceReport(lo.min_distance, lo.pair, lo_env.min_env, lo_env.env_pair,
+                           min(r.certified for r in reports), sum(r.checks for r in reports))
+
+
+def _path_report(pm: PlanningModel, traj: Trajectory) -> ClearanceReport:
+    """Clearance along every segment of `traj`; stops at the first segment that comes below `PLAN_CLEARANCE`."""
+    reports = []
+    for a, b in zip(traj.waypoints[:-1], traj.waypoints[1:], strict=True):
+        reports.append(segment_clearance(pm, a, b, stop_below=PLAN_CLEARANCE))
+        if reports[-1].min_distance < PLAN_CLEARANCE:
+            break
+    return _merge(reports)
+
+
+def _needed_backswing(pm: PlanningModel, model: mujoco.MjModel, q_goal: np.ndarray, idx: np.ndarray,
+                      start: float) -> float | None:
+    """Smallest backswing (5 mm grid above `start`, up to 0.25 m) whose stand-off keeps `PLAN_CLEARANCE`."""
+    for d in np.arange(start + 0.005, 0.2501, 0.005):
+        if clearance(pm, backswing(model, q_goal, float(d))[idx])[0] >= PLAN_CLEARANCE:
+            return float(d)
+    return None
+
+
 def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAULT_BACKSWING,
                 q_start: np.ndarray | None = None, p_ball: np.ndarray | None = None) -> PreHitResult:
     """Plan the pre-hit: goal IK, stand-off, collision-free minimum-time trajectory from `q_start`.
@@ -784,15 +843,15 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
     Args:
         scene: the trial (or strike) scene; its model's qpos layout is used for the results.
         v0: desired launch velocity (world, m/s), e.g. ``Shooter(cfg).solve(p_ball, p_hole).v0``.
-        backswing_distance: face travel (m) along its arc between the stand-off and the ball.
+        backswing_distance: s (m) of `backswing`: joint 7 turns back by s / 0.1 m rad from the goal.
         q_start: start configuration (nq,), default the ``home`` keyframe.
         p_ball: ball centre (world), default `mjgolf.scene.ball_start`.
 
     Raises:
         PreHitInfeasible: the launch direction is not served (downwards, backwards), the IK fails
             (reason: base slide range, joint limits, collisions), joint 7 has no room for the
-            backswing, the club would be closer than `PLAN_CLEARANCE` to the ball or tee at the
-            stand-off, or no candidate path keeps `PLAN_CLEARANCE`.
+            backswing, the stand-off comes closer than `PLAN_CLEARANCE` to anything (the message
+            gives the backswing that would clear the tee), or no candidate path keeps `PLAN_CLEARANCE`.
     """
     t0 = time.perf_counter()
     v0 = _check_launch(v0)
@@ -803,9 +862,7 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
     p_ball = ball_start(cfg) if p_ball is None else np.asarray(p_ball, float)
     pm.set_ball(p_ball)
     idx = _robot_qpos_index(model)
-    if q_start is None:
-        q_start = model.key("home").qpos.copy()
-    q_start = np.asarray(q_start, float).copy()
+    q_start = np.asarray(model.key("home").qpos if q_start is None else q_start, float).copy()
 
     # Joint-7 room: the stand-off and approach lie on the side of -kappa, the follow-through beyond the goal.
     j7 = ROBOT_JOINTS.index("joint7")
@@ -818,61 +875,44 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
     t1 = time.perf_counter()
     q_goal = ik.q
     q_stand = backswing(model, q_goal, backswing_distance)
-    swing = -float(np.sign(pm.kappa)) * APPROACH_SWING
     r_stand, r_start = q_stand[idx], q_start[idx]
     r_app = r_stand.copy()
-    r_app[j7] += swing
-    for name, r in (("stand-off", r_stand), ("approach", r_app)):
-        if not (pm.model.jnt_range[j7, 0] + LIMIT_MARGIN / 2 <= r[j7] <= pm.model.jnt_range[j7, 1] - LIMIT_MARGIN / 2):
-            raise PreHitInfeasible(f"joint 7 at the {name} ({r[j7]:.3f} rad) is outside its range; "
-                                   f"reduce backswing_distance ({backswing_distance} m)")
+    r_app[j7] -= float(np.sign(pm.kappa)) * APPROACH_SWING
     d_stand, k_stand = clearance(pm, r_stand)
     if d_stand < PLAN_CLEARANCE:
-        raise PreHitInfeasible(
-            f"at the stand-off ({backswing_distance * 100:.1f} cm backswing) {pm.pair_name(k_stand)} are "
-            f"{d_stand * 1e3:.1f} mm apart (< {PLAN_CLEARANCE * 1e3:.0f} mm); increase backswing_distance")
+        pair = pm.pair_name(k_stand)
+        msg = f"at the stand-off ({backswing_distance * 100:.1f} cm backswing) {pair} are {d_stand * 1e3:.1f} mm apart"
+        if any(c in pair for c in ("club_head", "hosel", "shaft")) and any(o in pair for o in ("ball", "tee")):
+            need = _needed_backswing(pm, model, q_goal, idx, backswing_distance)
+            msg += (f"; a backswing_distance of {need:.3f} m would clear it" if need is not None
+                    else "; no backswing up to 0.25 m clears it")
+        raise PreHitInfeasible(msg + f" (need >= {PLAN_CLEARANCE * 1e3:.0f} mm)")
     pm.data.qpos[:] = r_stand
     mujoco.mj_kinematics(pm.model, pm.data)
     T_face = T_world_frame(pm.model, pm.data, FACE_SITE, "site")
 
-    candidates: list[tuple[str, list[np.ndarray], list[str]]] = [
-        ("direct", [r_start, r_stand], ["start", "stand-off"]),
-        ("swing", [r_start, r_app, r_stand], ["start", "approach", "stand-off"]),
-    ]
-    scaled = sorted(((time_scale(w, labels), name) for name, w, labels in candidates), key=lambda c: c[0].duration)
-    chosen: tuple[Trajectory, str, ClearanceReport] | None = None
-    worst: tuple[float, str, str] = (np.inf, "", "")
-    tried_retract = False
-    while chosen is None:
-        for traj, name in scaled:
-            reports = []
-            for a, b in zip(traj.waypoints[:-1], traj.waypoints[1:], strict=True):
-                rep = segment_clearance(pm, a, b, stop_below=PLAN_CLEARANCE)
-                reports.append(rep)
-                if rep.min_distance < PLAN_CLEARANCE:
-                    break
-            rep = min(reports, key=lambda r: r.min_distance)
-            if rep.min_distance >= PLAN_CLEARANCE:
-                cert = min(r.certified for r in reports)
-                chosen = (traj, name, ClearanceReport(rep.min_distance, rep.pair, cert, sum(r.checks for r in reports)))
+    candidates = sorted([(time_scale([r_start, r_stand], ["start", "stand-off"]), "direct"),
+                         (time_scale([r_start, r_app, r_stand], ["start", "approach", "stand-off"]), "swing")],
+                        key=lambda c: c[0].duration)
+    tried: list[tuple[str, ClearanceReport]] = []
+    for attempt in range(2):
+        if attempt == 1:  # both short paths collide: add the retreat via-point
+            r_ret = _retreat_pose(pm, r_app)
+            if r_ret is None:
                 break
-            if rep.min_distance < worst[0] or not worst[1]:
-                worst = (rep.min_distance, name, rep.pair)
-        if chosen is not None or tried_retract:
-            break
-        tried_retract = True
-        r_ret = _retreat_pose(pm, r_app)
-        if r_ret is None:
-            break
-        labels = ["start", "retreat", "approach", "stand-off"]
-        scaled = [(time_scale([r_start, r_ret, r_app, r_stand], labels), "retract")]
-    if chosen is None:
-        raise PreHitInfeasible(f"no collision-free approach to the stand-off: best path '{worst[1]}' comes to "
-                               f"{worst[0] * 1e3:.1f} mm between {worst[2]}")
-    traj, name, rep = chosen
-    return PreHitResult(v0=v0, p_ball=p_ball, backswing_distance=backswing_distance, q_start=q_start, q_goal=q_goal,
-                        q_standoff=q_stand, T_world_face_standoff=T_face, trajectory=traj, path=name, ik=ik,
-                        planned_clearance=rep, ik_time=t_ik, plan_time=time.perf_counter() - t1)
+            labels = ["start", "retreat", "approach", "stand-off"]
+            candidates = [(time_scale([r_start, r_ret, r_app, r_stand], labels), "retract")]
+        for traj, name in candidates:
+            rep = _path_report(pm, traj)
+            if rep.min_distance >= PLAN_CLEARANCE:
+                return PreHitResult(v0=v0, p_ball=p_ball, backswing_distance=backswing_distance, q_start=q_start,
+                                    q_goal=q_goal, q_standoff=q_stand, T_world_face_standoff=T_face, trajectory=traj,
+                                    path=name, ik=ik, planned_clearance=rep, ik_time=t_ik,
+                                    plan_time=time.perf_counter() - t1)
+            tried.append((name, rep))
+    detail = ", ".join(f"'{n}' {r.min_distance * 1e3:.1f} mm ({r.pair})" for n, r in tried)
+    raise PreHitInfeasible(f"no collision-free approach to the stand-off (need >= {PLAN_CLEARANCE * 1e3:.0f} mm): "
+                           f"{detail}")
 
 
 def _servo_gains(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -927,8 +967,11 @@ def execute_prehit(scene: Scene, data: mujoco.MjData, result: PreHitResult) -> P
     path = np.empty((n_steps + int(MAX_SETTLE / h) + 2, len(ROBOT_JOINTS)))
     path[0] = data.qpos[idx]
     n = 1
+    track = 0.0
     for k in range(n_steps):
-        command(*traj.evaluate(k * h))
+        ref = traj.evaluate(k * h)
+        track = max(track, float(np.max(np.abs(data.qpos[idx] - ref[0]))))
+        command(*ref)
         mujoco.mj_step(model, data)
         path[n] = data.qpos[idx]
         n += 1
@@ -949,5 +992,5 @@ def execute_prehit(scene: Scene, data: mujoco.MjData, result: PreHitResult) -> P
     executed = path_clearance(pm, path[:n])
     disturbance = float(np.linalg.norm(data.body("ball").xpos - p_ball0))
     return dataclasses.replace(result, pos_err=pe, rot_err_deg=float(np.degrees(re)), executed_clearance=executed,
-                               ball_disturbance_m=disturbance, settled=settled, settle_time=t_hold,
+                               ball_disturbance_m=disturbance, settled=settled, settle_time=t_hold, tracking_err=track,
                                exec_sim_time=n_steps * h + t_hold, exec_wall_time=time.perf_counter() - t0)

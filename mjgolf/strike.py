@@ -416,6 +416,12 @@ def solve_standoff(cfg: Config, restarts: int = 60) -> Standoff:
     raise PreHitInfeasible(f"no valid stand-off pose for the court-centre launch: {'; '.join(first)}")
 
 
+def file_hash(path: str | Path) -> str:
+    """Short sha256 of a file's bytes ("" for a missing file)."""
+    p = Path(path)
+    return hashlib.sha256(p.read_bytes()).hexdigest()[:12] if p.exists() else ""
+
+
 def code_fingerprint() -> str:
     """Hash of the sources that determine the stand-off and the strike physics (cache invalidation)."""
     root = Path(__file__).resolve().parent.parent

@@ -55,7 +55,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 
 from mjgolf.dataset import StrikeDataset
-from mjgolf.errors import DatasetError
+from mjgolf.errors import DatasetError, MjgolfError
 
 FORMAT_VERSION = 1
 MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): sigma = 1.4826 MAD for Gaussian data
@@ -246,6 +246,8 @@ class RansacModel:
             if new.sum() < 4 or np.array_equal(new, inl):
                 break
             inl = new
+        else:
+            sol, *_ = np.linalg.lstsq(design[inl], qdot[inl], rcond=None)
         self.coef, self.intercept = sol[:3].T.copy(), sol[3].copy()
         return inl
 
@@ -599,7 +601,8 @@ class SysidReport:
 
     ``heldout[name]`` is the error on all held-out ok strikes; ``heldout_inliers[name]`` on those held-out
     ok strikes that the fitted RANSAC thresholds classify as inliers (the strikes a model can hope to
-    reproduce). Times are wall-clock seconds (the MLP time includes JAX compilation).
+    reproduce). Times are wall-clock seconds and include the first import of sklearn / JAX in the process
+    and XLA compilation (about 1-3 s each on a 2-core CPU).
     """
 
     ransac_path: Path
@@ -725,3 +728,30 @@ def fit_models(
     text = json.dumps(report.to_dict(), indent=2)
     _atomic_write(report.report_path, lambda f: f.write(text), "w")
     return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mjgolf.sysid DATASET_DIR [--out DIR] [--seed S] [--iterations N]``: refit and report."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m mjgolf.sysid", description="Fit the inverse strike models.")
+    ap.add_argument("dataset", help="strike dataset folder (StrikeDataset.save)")
+    ap.add_argument("--out", default=None, help="output folder (default: the dataset folder)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--iterations", type=int, default=DEFAULT_ITERATIONS, help="MLP training iterations")
+    ap.add_argument("--holdout", type=float, default=0.2, help="fraction of the ok strikes held out")
+    args = ap.parse_args(argv)
+    try:
+        ds = StrikeDataset.load(args.dataset)
+        report = fit_models(ds, args.out or args.dataset, args.seed, args.holdout, args.iterations)
+    except MjgolfError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(report.summary())
+    print(f"wrote {report.ransac_path}, {report.mlp_path}, {report.report_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
