@@ -38,9 +38,7 @@ def court_holes(cfg: Config, n: int, seed: int) -> np.ndarray:
     """`n` hole positions (m, world frame) uniform on the court, hole z uniform in [-0.1, 0.1]."""
     rng = np.random.default_rng(seed)
     (cx, cy), h = cfg.court.center, cfg.court.half_size
-    return np.column_stack([
-        rng.uniform(cx - h, cx + h, n), rng.uniform(cy - h, cy + h, n), rng.uniform(-0.1, 0.1, n)
-    ])
+    return np.column_stack([rng.uniform(cx - h, cx + h, n), rng.uniform(cy - h, cy + h, n), rng.uniform(-0.1, 0.1, n)])
 
 
 def markdown_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
@@ -76,7 +74,9 @@ def stats_rows(results: list[PreHitResult]) -> list[list[object]]:
         row("IK iterations", "", [x.ik.iterations for x in r]),
         row("trajectory duration T", "s", [x.duration for x in r]),
         row("settling after T (simulated)", "s", [x.settle_time for x in r]),
-        row("execution (host, incl. clearance check)", "s", [x.exec_wall_time for x in r]),
+        row("execution, simulated time (T + settling)", "s", [x.exec_sim_time for x in r]),
+        row("execution, host time (incl. clearance check)", "s", [x.exec_wall_time for x in r]),
+        row("max tracking error |q - q_ref| during T", "mrad or mm", [x.tracking_err for x in r], 1e3),
         row("face position error after settling", "mm", [x.pos_err for x in r], 1e3),
         row("face rotation error after settling", "deg", [x.rot_err_deg for x in r]),
         row("min clearance, planned path (all pairs)", "mm", [x.planned_clearance.min_distance for x in r], 1e3),
@@ -92,18 +92,36 @@ def acceptance_rows(results: list[PreHitResult], n_failed: int) -> list[list[obj
     r = results
     checks = [
         ("plans found", f"{len(r)}/{len(r) + n_failed}", n_failed == 0),
-        ("face position error < 1 mm", f"max {max(x.pos_err for x in r) * 1e3:.4f} mm",
-         all(x.pos_err < POS_TOL_ACCEPT for x in r)),
-        ("face rotation error < 0.5 deg", f"max {max(x.rot_err_deg for x in r):.4f} deg",
-         all(x.rot_err_deg < ROT_TOL_ACCEPT for x in r)),
-        ("planned clearance >= 5 mm", f"min {min(x.planned_clearance.min_distance for x in r) * 1e3:.2f} mm",
-         all(x.planned_clearance.certified >= CLEARANCE_MIN - 1e-9 for x in r)),
-        ("executed clearance >= 5 mm", f"min {min(x.executed_clearance.min_distance for x in r) * 1e3:.2f} mm",
-         all(x.executed_clearance.certified >= CLEARANCE_MIN - 1e-9 for x in r)),
-        ("ball disturbance < 0.5 mm", f"max {max(x.ball_disturbance_m for x in r) * 1e3:.4f} mm",
-         all(x.ball_disturbance_m < BALL_TOL_ACCEPT for x in r)),
-        ("IK + planning < 1 s", f"max {max(x.planning_time for x in r):.3f} s",
-         all(x.planning_time < TIME_ACCEPT for x in r)),
+        (
+            "face position error < 1 mm",
+            f"max {max(x.pos_err for x in r) * 1e3:.4f} mm",
+            all(x.pos_err < POS_TOL_ACCEPT for x in r),
+        ),
+        (
+            "face rotation error < 0.5 deg",
+            f"max {max(x.rot_err_deg for x in r):.4f} deg",
+            all(x.rot_err_deg < ROT_TOL_ACCEPT for x in r),
+        ),
+        (
+            "planned clearance >= 5 mm",
+            f"min {min(x.planned_clearance.min_distance for x in r) * 1e3:.2f} mm",
+            all(x.planned_clearance.certified >= CLEARANCE_MIN - 1e-9 for x in r),
+        ),
+        (
+            "executed clearance >= 5 mm",
+            f"min {min(x.executed_clearance.min_distance for x in r) * 1e3:.2f} mm",
+            all(x.executed_clearance.certified >= CLEARANCE_MIN - 1e-9 for x in r),
+        ),
+        (
+            "ball disturbance < 0.5 mm",
+            f"max {max(x.ball_disturbance_m for x in r) * 1e3:.4f} mm",
+            all(x.ball_disturbance_m < BALL_TOL_ACCEPT for x in r),
+        ),
+        (
+            "IK + planning < 1 s",
+            f"max {max(x.planning_time for x in r):.3f} s",
+            all(x.planning_time < TIME_ACCEPT for x in r),
+        ),
         ("robot settled", f"{sum(bool(x.settled) for x in r)}/{len(r)}", all(x.settled for x in r)),
     ]
     return [[name, value, "pass" if ok else "FAIL"] for name, value, ok in checks]
@@ -133,13 +151,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         except MjgolfError as exc:
             failures.append((p_hole, str(exc)))
     cpus = "all CPUs" if args.all_cpus else "1 CPU"
-    print(f"## Pre-hit benchmark: {args.n} holes, preset '{args.preset}', seed {args.seed}, "
-          f"backswing {args.backswing} m, {cpus}\n")
-    print(f"One-off set-up and warm-up trial: {setup:.2f} s. Paths: "
-          + ", ".join(f"{p} {sum(r.path == p for r in results)}" for p in ("direct", "swing", "retract")) + "\n")
+    print(
+        f"## Pre-hit benchmark: {args.n} holes, preset '{args.preset}', seed {args.seed}, "
+        f"backswing {args.backswing} m, {cpus}\n"
+    )
+    print(
+        f"One-off set-up and warm-up trial: {setup:.2f} s. Paths: "
+        + ", ".join(f"{p} {sum(r.path == p for r in results)}" for p in ("direct", "swing", "retract"))
+        + "\n"
+    )
     if results:
-        print(markdown_table("Statistics over the holes", ["quantity", "unit", "median", "p95", "min", "max"],
-                             stats_rows(results)))
+        print(
+            markdown_table(
+                "Statistics over the holes", ["quantity", "unit", "median", "p95", "min", "max"], stats_rows(results)
+            )
+        )
         print()
         accept = acceptance_rows(results, len(failures))
         print(markdown_table("Acceptance", ["criterion", "measured", "result"], accept))

@@ -70,8 +70,9 @@ def recording_model(setup: StrikeSetup) -> mujoco.MjModel:
     obj = mujoco.mjtObj.mjOBJ_XBODY  # the body frame (mjOBJ_BODY would be its inertial frame)
     for b in geo.bodies:
         name = setup.model.body(int(b)).name
-        spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=obj, objname=name)
-        spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=obj, objname=name)
+        for t in (mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtSensor.mjSENS_FRAMEXAXIS,
+                  mujoco.mjtSensor.mjSENS_FRAMEYAXIS, mujoco.mjtSensor.mjSENS_FRAMEZAXIS):
+            spec.add_sensor(type=t, objtype=obj, objname=name)
     ball = setup.model.body(geo.ball_body).name
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=obj, objname=ball)
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMELINVEL, objtype=obj, objname=ball)
@@ -113,9 +114,10 @@ class CpuBackend:
         self._pool.rollout([m] * n, self._datas, state0, ctrl, skip_checks=True, nstep=STEPS,
                            initial_warmstart=np.zeros((n, m.nv)), state=None, sensordata=sens)
         nb = len(self.setup.geo.bodies)
-        frames = sens[..., : 7 * nb].reshape(n, STEPS, nb, 7)
-        p_ball, v_ball = sens[..., 7 * nb: 7 * nb + 3], sens[..., 7 * nb + 3: 7 * nb + 6]
-        d_head, d_other = strike.snapshot_distances(np, self.setup.geo, p_ball, frames[..., :3], frames[..., 3:])
+        frames = sens[..., : 12 * nb].reshape(n, STEPS, nb, 4, 3)  # position, then the x, y, z axes
+        rot = frames[..., 1:, :].swapaxes(-1, -2)  # axes as columns: MuJoCo's xmat
+        p_ball, v_ball = sens[..., 12 * nb: 12 * nb + 3], sens[..., 12 * nb + 3: 12 * nb + 6]
+        d_head, d_other = strike.snapshot_distances(np, self.setup.geo, p_ball, frames[..., 0, :], rot)
         return strike.classify(np, d_head, d_other, p_ball, v_ball)
 
     def run(self, qdot: np.ndarray) -> StrikeResult:
@@ -188,11 +190,11 @@ class MjxBackend:
 
             def body(d: Any, _: Any) -> tuple[Any, tuple[Any, ...]]:
                 v = d.qvel[dof:dof + 3]  # snapshot k: the velocity step k starts from
-                # Its kinematics (xpos, xquat) are those of snapshot k. With x64 some integer fields come out
+                # Its kinematics (xpos, xmat) are those of snapshot k. With x64 some integer fields come out
                 # int64 after put_data's int32: keep the carry's dtypes.
                 d = jax.tree.map(lambda new, old: new.astype(old.dtype), mjx.step(mx, d), d)
                 p = d.xpos[bb]
-                dh, do = strike.snapshot_distances(jnp, geo, p, d.xpos[bodies], d.xquat[bodies])
+                dh, do = strike.snapshot_distances(jnp, geo, p, d.xpos[bodies], d.xmat[bodies])
                 return d, (dh, do, p, v)
 
             _, (dh, do, p, v) = jax.lax.scan(body, d, None, length=STEPS)

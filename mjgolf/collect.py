@@ -20,18 +20,23 @@ Commands are drawn from a Gaussian :math:`\dot q \sim N(\mu, \Sigma)` with ``num
 ``default_rng(seed)``. The paper chose its mean and variance by hand so that the ball lands near
 the hole; here they follow from the court (`design_sampler`):
 
-1. the impulse law gives the nominal command :math:`\dot q_0` for the court-centre launch
-   (`strike.nominal_command`); a 3 x 3 pilot stencil around it (+-3 rad/s) fits the local linear
-   map :math:`v \approx c + A (\dot q - \dot q_0)`;
-2. the shooter solves the launch :math:`v_{0,i}` for a 5 x 5 grid of holes spanning the court
-   (at the court-centre hole height); each maps back to
-   :math:`\dot q_i = \dot q_0 + A^+ (v_{0,i} - c)` (least squares: two joints cannot reach every
-   3-D launch). The strikes at :math:`\dot q_i` join the pilot and :math:`(c, A)` is refitted on
-   all of them (twice);
+1. the shooter solves the launch :math:`v_{0,i}` for a 5 x 5 grid of holes spanning the court (at
+   the court-centre hole height);
+2. for each, damped Gauss-Newton (`_solve_commands`, forward-difference Jacobians, all holes in one
+   batch, started from the impulse-law command `strike.nominal_command`) finds the command
+   :math:`\dot q_i` whose launch is closest to :math:`v_{0,i}`;
 3. :math:`\mu = \mathrm{mean}(\dot q_i)`, :math:`\Sigma = 1.5\, \mathrm{cov}(\dot q_i) +
-   (0.1\ \mathrm{rad/s})^2 I`: the 1.5 inflation makes the samples cover the whole court with a
-   margin. The design always uses the MuJoCo C backend, so the distribution does not depend on
-   ``--backend``; ``meta.json`` records it and the launch error of the mapped grid commands.
+   (1\ \mathrm{rad/s})^2 I`: the inflation makes the samples cover the whole court with a
+   margin; the floor makes them span both command directions (the court maps to an almost
+   one-dimensional set of commands, see below).
+
+With the pre-hit pose fixed for the court-centre launch, the two strike joints (both turning the
+face about axes that are horizontal there) control the launch speed and elevation but hardly its
+azimuth: every clean launch has :math:`v_y \approx -0.07` m/s, while holes 1.5 m off the court's
+axis need :math:`|v_y| \approx 0.7` m/s. The Gauss-Newton solution therefore matches
+:math:`v_x, v_z` and leaves the lateral part as the residual ``court_err`` (recorded in
+``meta.json``); lateral holes need their own pre-hit pose. The design always uses the MuJoCo C
+backend, so the distribution does not depend on ``--backend``.
 """
 
 from __future__ import annotations
@@ -57,11 +62,12 @@ from mjgolf.errors import ConfigError, MjgolfError, PreHitInfeasible
 from mjgolf.strike import StrikeResult, StrikeSetup
 
 PROG = "mjgolf.collect"
-PILOT_STEP = 3.0  # rad/s, spacing of the 3 x 3 pilot stencil
 GRID = 5  # court holes per side for the sampler design
+GN_ITERATIONS = 12  # Gauss-Newton iterations per court hole
+FD_STEP = 0.5  # rad/s, forward-difference step of the Jacobian
+MAX_STEP = 10.0  # rad/s, largest Gauss-Newton step
 INFLATE = 1.5  # covariance inflation
-COV_FLOOR = 0.1**2  # (rad/s)^2, added to the covariance diagonal
-REFITS = 2
+COV_FLOOR = 1.0  # (rad/s)^2, added to the covariance diagonal
 
 
 def cache_root() -> Path:
@@ -82,12 +88,11 @@ class SamplerDesign(NamedTuple):
 
     mean: np.ndarray  # (2,) rad/s
     cov: np.ndarray  # (2, 2) (rad/s)^2
-    q_nominal: np.ndarray  # (2,) impulse-law command of the court-centre launch
-    c: np.ndarray  # (3,) m/s, linear map v = c + A (qdot - q_nominal)
-    A: np.ndarray  # (3, 2)
-    court_v0: np.ndarray  # (G, 3) shooter launches of the court grid
-    court_qdot: np.ndarray  # (G, 2) their mapped commands
-    court_err: np.ndarray  # (G,) m/s, |launch(court_qdot) - court_v0| (NaN if not ok)
+    q_impulse: np.ndarray  # (G, 2) impulse-law commands of the court-grid launches (the starts)
+    court_v0: np.ndarray  # (G, 3) m/s, shooter launches of the court grid
+    court_qdot: np.ndarray  # (G, 2) rad/s, the commands whose launch is closest to them
+    court_v: np.ndarray  # (G, 3) m/s, the launches of court_qdot
+    court_err: np.ndarray  # (G,) m/s, |court_v - court_v0| (NaN if not a clean hit)
 
     def to_json(self) -> dict[str, Any]:
         return {k: np.asarray(v).tolist() for k, v in self._asdict().items()}
@@ -109,35 +114,44 @@ def court_launches(cfg: Config, hole_z: float, grid: int = GRID) -> np.ndarray:
                      for a in u for b in u])
 
 
-def _fit_linear(qdot: np.ndarray, v: np.ndarray, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    x = np.column_stack([np.ones(len(qdot)), qdot - q0])
-    coef, *_ = np.linalg.lstsq(x, v, rcond=None)
-    return coef[0], coef[1:].T
+def _solve_commands(run: Callable[[np.ndarray], StrikeResult], targets: np.ndarray, q_init: np.ndarray,
+                    iterations: int = GN_ITERATIONS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Damped Gauss-Newton for :math:`\min_q |v(q) - v_{0,i}|` per target, all targets in one batch.
+
+    Each iteration strikes every current command and its two forward-difference neighbours
+    (`FD_STEP` rad/s) and takes the least-squares step, clipped to `MAX_STEP` rad/s. Returns
+    (commands (G, 2), their launches (G, 3), ok mask (G,)).
+    """
+    q, q_good = q_init.copy(), q_init.copy()
+    g = len(q)
+    for _ in range(iterations):
+        probe = np.concatenate([q, q + [FD_STEP, 0.0], q + [0.0, FD_STEP]])
+        res = run(probe)
+        v, ok = res.v_ball.reshape(3, g, 3), (res.outcome == OK).reshape(3, g).all(axis=0)
+        jac = np.stack([(v[1] - v[0]) / FD_STEP, (v[2] - v[0]) / FD_STEP], axis=-1)  # (G, 3, 2)
+        for i in range(g):
+            if not ok[i]:  # not a clean hit: back-track half-way to the last clean command
+                q[i] = 0.5 * (q[i] + q_good[i])
+                continue
+            q_good[i] = q[i]
+            step = np.linalg.lstsq(jac[i], targets[i] - v[0, i], rcond=None)[0]
+            q[i] += step * min(1.0, MAX_STEP / max(float(np.linalg.norm(step)), 1e-12))
+    res = run(q)
+    return q, res.v_ball, res.outcome == OK
 
 
 def design_sampler(setup: StrikeSetup, standoff: strike.Standoff, run: Callable[[np.ndarray], StrikeResult],
                    grid: int = GRID) -> SamplerDesign:
     """Mean and covariance of the command Gaussian so that the launches cover the court."""
-    q0 = strike.nominal_command(setup, standoff.v0)
-    s = np.array([-PILOT_STEP, 0.0, PILOT_STEP])
-    pilot_q = q0 + np.array([(a, b) for a in s for b in s])
-    res = run(pilot_q)
-    qs, vs = [pilot_q[res.outcome == OK]], [res.v_ball[res.outcome == OK]]
-    if len(qs[0]) < 3:
-        raise PreHitInfeasible(f"only {len(qs[0])} of 9 pilot strikes around {np.round(q0, 2).tolist()} "
-                                      "rad/s hit the ball cleanly; cannot design the sampler")
     v0s = court_launches(setup.cfg, float(standoff.hole_pos[2]), grid)
-    c, a = _fit_linear(qs[0], vs[0], q0)
-    for _ in range(REFITS + 1):
-        q_court = q0 + (np.linalg.pinv(a) @ (v0s - c).T).T
-        res = run(q_court)
-        ok = res.outcome == OK
-        qs.append(q_court[ok])
-        vs.append(res.v_ball[ok])
-        c, a = _fit_linear(np.concatenate(qs), np.concatenate(vs), q0)
-    err = np.where(ok, np.linalg.norm(res.v_ball - v0s, axis=1), np.nan)
-    cov = INFLATE * np.cov(q_court.T) + COV_FLOOR * np.eye(2)
-    return SamplerDesign(q_court.mean(axis=0), cov, q0, c, a, v0s, q_court, err)
+    q_init = np.array([strike.nominal_command(setup, v) for v in v0s])
+    q, v, ok = _solve_commands(run, v0s, q_init)
+    if ok.sum() < 3:
+        raise PreHitInfeasible(f"only {int(ok.sum())} of {len(q)} court-grid commands hit the ball cleanly; "
+                               "cannot design the sampler")
+    err = np.where(ok, np.linalg.norm(v - v0s, axis=1), np.nan)
+    cov = INFLATE * np.cov(q[ok].T) + COV_FLOOR * np.eye(2)
+    return SamplerDesign(q[ok].mean(axis=0), cov, q_init, v0s, q, v, err)
 
 
 def load_or_design(setup: StrikeSetup, standoff: strike.Standoff, run: Callable[[np.ndarray], StrikeResult],

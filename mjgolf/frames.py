@@ -21,7 +21,9 @@ PARALLEL_TOL = 1e-6
 
 
 def _se3(pos: np.ndarray, quat_wxyz: np.ndarray) -> SE3:
-    return SE3.from_rotation_and_translation(SO3(np.asarray(quat_wxyz, float)), np.asarray(pos, float))
+    return SE3.from_rotation_and_translation(
+        rotation=SO3(wxyz=np.asarray(quat_wxyz, float)), translation=np.asarray(pos, float)
+    )
 
 
 def R_world_hit(v: np.ndarray) -> np.ndarray:
@@ -43,7 +45,9 @@ def R_world_hit(v: np.ndarray) -> np.ndarray:
 
 def T_world_hit(v: np.ndarray, p_contact: np.ndarray) -> SE3:
     """Desired hitting frame in the world: origin at the contact point, z along v."""
-    return SE3.from_rotation_and_translation(SO3.from_matrix(R_world_hit(v)), np.asarray(p_contact, float))
+    return SE3.from_rotation_and_translation(
+        rotation=SO3.from_matrix(matrix=R_world_hit(v)), translation=np.asarray(p_contact, float)
+    )
 
 
 def contact_point(p_ball: np.ndarray, v: np.ndarray, radius: float) -> np.ndarray:

@@ -47,17 +47,29 @@ The stage has four steps; `plan_prehit` runs the first three, `execute_prehit` t
    has joint 7 turned a further `APPROACH_SWING` back, so the head closes in on the ball along its
    own arc; ``retract`` (start, retreat, approach, stand-off) where the retreat pose is the
    approach pose with the club pulled `RETRACT_DISTANCE` back along its shaft and up.
-   Collision is checked densely by conservative advancement (`segment_clearance`): with
-   :math:`\ell(q, q') = \sum_j w_j |q_j - q'_j|`, where :math:`w_j` bounds twice the speed of any
-   robot geom point per unit rate of joint :math:`j`, the signed distance of every geom pair changes
-   by at most :math:`\ell`, so the check steps by :math:`d - d_{\text{floor}}` and certifies
-   :math:`d \ge d_{\text{floor}}` in between.
+   Collision is checked densely by conservative advancement (`segment_clearance`): the signed
+   distance :math:`d_k` of geom pair :math:`k` changes by at most :math:`\sum_j W_{kj} |\Delta q_j|`
+   (`PlanningModel.rates`: lever-arm bounds of the joints between the two geoms), so from a check
+   with distances :math:`d_k` the path may advance by :math:`\min_k (d_k - d_{\text{floor}}) / L_k`
+   before the next one, which certifies :math:`d_k \ge d_{\text{floor}}` = `CLEARANCE_MIN`
+   everywhere in between; near obstacles the checks get dense, far from them sparse.
 
 4. **Execution** (`execute_prehit`): the position servos follow the trajectory in the full scene
    with velocity and inverse-dynamics feed-forward,
    :math:`u_j = q_{r,j} + (\tau_{\mathrm{ff},j} + k_{v,j}\dot q_{r,j})/k_{p,j}` with
    :math:`\tau_{\mathrm{ff}}` from ``mj_inverse`` at :math:`(q_r, \dot q_r, \ddot q_r)`; then the
    robot holds the stand-off until every joint speed is below `SETTLE_QVEL`.
+
+Usage (shoot -> plan -> execute -> strike)::
+
+    scene = build_scene(cfg, hole_xy)
+    v0 = Shooter(cfg).solve(ball_start(cfg), hole_pos).v0
+    plan = plan_prehit(scene, v0)              # IK + trajectory, raises PreHitInfeasible
+    data = mujoco.MjData(scene.model); scene.reset(data)
+    result = execute_prehit(scene, data, plan)  # data now rests at plan.q_standoff
+    # strike from data (joint 7 at negative speed), backswing result.backswing_distance
+
+The planning model (`planning_model`, cached per config) is shared mutable state: use one per process.
 
 Clearance pairs (`PlanningModel.clearance_pairs`): the base and every arm link against the ball
 and the tee, the arm links and the club against the ground (z = 0; the terrain is flat within
@@ -118,8 +130,8 @@ MAX_ITERS = 2000  # a safety net only; convergence is judged on the tolerances
 STALL_ITERS = 150  # raise if the face error has not dropped by STALL_RATIO over this many iterations
 STALL_RATIO = 0.99
 POSTURE_ITERS = 100  # iterations with the posture task; afterwards the face task alone
-POSTURE_COST_BASE = 1e-2  # posture weights w_j relative to the face task's unit cost
-POSTURE_COST_ARM = 1e-3
+POSTURE_COST_ARM = 1e-3  # posture weight w_j of the arm joints, relative to the face task's unit cost
+POSTURE_BASE_FACTOR = 10.0  # the base slides' posture weight is this times the arm's
 IK_STEP = (0.05, 0.1)  # max step per iteration: base slides (m), arm joints (rad)
 IK_DAMPING = 1e-6
 LIMIT_MARGIN = 0.05  # rad / m kept from every joint limit at the goal and stand-off
@@ -244,10 +256,9 @@ def planning_model(cfg: Config) -> PlanningModel:
 
     env_ids = {model.geom(n).id for n in ("ball", "tee", "ground")}
     env = np.array([bool({int(a), int(b)} & env_ids) for a, b in pairs])
-    pm = PlanningModel(model, data, cfg, common, pairs, _pair_rates(model, pairs), env, -0.1)
+    kappa = face_normal_rate(model, np.array(NOMINAL_Q))
+    pm = PlanningModel(model, data, cfg, common, pairs, _pair_rates(model, pairs), env, kappa)
     pm.set_ball(ball_start(cfg))
-    q_nom = np.array(NOMINAL_Q)
-    pm.kappa = face_normal_rate(model, q_nom)
     return pm
 
 
@@ -312,7 +323,7 @@ def _lower_bounds(pm: PlanningModel, q: np.ndarray) -> np.ndarray:
     d.qpos[:] = q
     mujoco.mj_kinematics(m, d)
     g1, g2 = pm.clearance_pairs[:, 0], pm.clearance_pairs[:, 1]
-    if not c:
+    if "rsum" not in c:
         plane = m.geom_type == mujoco.mjtGeom.mjGEOM_PLANE
         c["planes"] = [(np.nonzero(plane[a])[0], a, b) for a, b in ((g1, g2), (g2, g1)) if plane[a].any()]
         c["rsum"] = m.geom_rbound[g1] + m.geom_rbound[g2]
@@ -424,8 +435,9 @@ class _Minimum:
         return ClearanceReport(float(self.best[0]), names[0], float(self.best[1]), names[1], certified, self.checks)
 
 
-def segment_clearance(pm: PlanningModel, qa: np.ndarray, qb: np.ndarray,
-                      stop_below: float = -np.inf) -> ClearanceReport:
+def segment_clearance(
+    pm: PlanningModel, qa: np.ndarray, qb: np.ndarray, stop_below: float = -np.inf
+) -> ClearanceReport:
     r"""Clearance along the straight joint-space segment from qa to qb by conservative advancement.
 
     Pair k's distance changes by at most :math:`L_k\,\Delta s`, :math:`L_k = \sum_j W_{kj}|q_{b,j} - q_{a,j}|`,
@@ -460,8 +472,10 @@ class _SampleTravel:
     def inverse(self, budget: np.ndarray) -> np.ndarray:
         """Per pair, the number of samples ahead of i that stay within the budget."""
         rel = self.E[self.i :] - self.E[self.i]
-        return np.array([np.searchsorted(rel[:, k], max(budget[k], 0.0), side="right") - 1
-                         for k in range(rel.shape[1])], dtype=float)
+        return np.array(
+            [np.searchsorted(rel[:, k], max(budget[k], 0.0), side="right") - 1 for k in range(rel.shape[1])],
+            dtype=float,
+        )
 
 
 def path_clearance(pm: PlanningModel, qs: np.ndarray) -> ClearanceReport:
@@ -503,8 +517,8 @@ class IKResult:
 
 def face_pose_error(model: mujoco.MjModel, q: np.ndarray, target: mink.SE3) -> tuple[float, float]:
     """(position error m, rotation error rad) of the hitting frame at configuration q."""
-    cfg = mink.Configuration(model, q)
-    err = (cfg.get_transform_frame_to_world(FACE_SITE, "site").inverse() @ target).log()
+    cfg = mink.Configuration(model=model, q=q)
+    err = (cfg.get_transform_frame_to_world(frame_name=FACE_SITE, frame_type="site").inverse() @ target).log()
     return float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
 
 
@@ -529,10 +543,18 @@ def _ik_failure_reason(pm: PlanningModel, conf: mink.Configuration, coll: mink.C
     return "; ".join(reasons) if reasons else "no limit active (target out of reach)"
 
 
-def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_ball: np.ndarray, cfg: Config,
-               posture_cost: float | None = None, q_posture: np.ndarray | None = None,
-               joint7_range: tuple[float, float] | None = None, avoid_collisions: bool = True,
-               seed: np.ndarray | None = None) -> IKResult:
+def solve_goal(
+    model: mujoco.MjModel,
+    q_start: np.ndarray,
+    v0: np.ndarray,
+    p_ball: np.ndarray,
+    cfg: Config,
+    posture_cost: float | None = None,
+    q_posture: np.ndarray | None = None,
+    joint7_range: tuple[float, float] | None = None,
+    avoid_collisions: bool = True,
+    seed: np.ndarray | None = None,
+) -> IKResult:
     r"""Differential IK for the goal pose: the face touches the ball at :math:`p_b - r\hat v_0`, normal along v0.
 
     Args:
@@ -543,14 +565,14 @@ def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_bal
         v0: desired launch velocity (world, m/s).
         p_ball: ball centre (world, m).
         cfg: the configuration the scene was built from (ball radius, planning model).
-        posture_cost: posture weight of the arm joints (base slides: 10x); default
-            `POSTURE_COST_ARM`.
+        posture_cost: posture weight of the arm joints (base slides: `POSTURE_BASE_FACTOR` times
+            more); default `POSTURE_COST_ARM`.
         q_posture: posture target in robot coordinates (9,); default `NOMINAL_Q`.
         joint7_range: bounds of joint 7 at the goal (default: its range less `LIMIT_MARGIN`).
         avoid_collisions: add mink's `CollisionAvoidanceLimit` on `PlanningModel.ik_pairs`.
         seed: initial guess in robot coordinates (9,); default `NOMINAL_Q`, so that the goal is a
             function of the target alone (from ``home`` the IK can stall against the limits). Pass
-            ``q_start[:9]`` to start from q_start.
+            the robot part of q_start to start from there.
 
     Raises:
         PreHitInfeasible: the IK stalled; the message names the active limits.
@@ -562,14 +584,15 @@ def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_bal
     q_full = np.asarray(q_start, float).copy()
     m = pm.model
     target = T_world_hit(v0, contact_point(p_ball, v0, cfg.ball.radius))
-    conf = mink.Configuration(m, np.array(NOMINAL_Q if seed is None else seed, float))
+    conf = mink.Configuration(model=m, q=np.array(NOMINAL_Q if seed is None else seed, float))
     conf.data.mocap_pos[:] = pm.data.mocap_pos
     conf.update()
     face = mink.FrameTask(frame_name=FACE_SITE, frame_type="site", position_cost=1.0, orientation_cost=1.0)
-    face.set_target(target)
+    face.set_target(transform_target_to_world=target)
     w_arm = POSTURE_COST_ARM if posture_cost is None else posture_cost
-    posture = mink.PostureTask(model=m, cost=np.array([10 * w_arm] * 2 + [w_arm] * 7))
-    posture.set_target(np.asarray(NOMINAL_Q if q_posture is None else q_posture, float))
+    w = np.array([POSTURE_BASE_FACTOR * w_arm if n in BASE_JOINTS else w_arm for n in ROBOT_JOINTS])
+    posture = mink.PostureTask(model=m, cost=w)
+    posture.set_target(target_q=np.asarray(NOMINAL_Q if q_posture is None else q_posture, float))
     config_limit = mink.ConfigurationLimit(model=m, min_distance_from_limits=LIMIT_MARGIN)
     if joint7_range is not None:
         j7 = m.joint("joint7").qposadr[0]
@@ -581,8 +604,12 @@ def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_bal
         conf.update()
     steps = {n: IK_STEP[0] if n in BASE_JOINTS else IK_STEP[1] for n in ROBOT_JOINTS}
     limits: list[mink.Limit] = [config_limit, mink.VelocityLimit(model=m, velocities=steps)]
-    coll = mink.CollisionAvoidanceLimit(model=m, geom_pairs=pm.ik_pairs, minimum_distance_from_collisions=IK_CLEARANCE,
-                                        collision_detection_distance=IK_DETECTION)
+    coll = mink.CollisionAvoidanceLimit(
+        model=m,
+        geom_pairs=pm.ik_pairs,
+        minimum_distance_from_collisions=IK_CLEARANCE,
+        collision_detection_distance=IK_DETECTION,
+    )
     if avoid_collisions:
         limits.append(coll)
     history: list[float] = []
@@ -590,12 +617,13 @@ def solve_goal(model: mujoco.MjModel, q_start: np.ndarray, v0: np.ndarray, p_bal
     for it in range(1, MAX_ITERS + 1):
         tasks = [face, posture] if it <= POSTURE_ITERS else [face]
         try:
-            vel = mink.solve_ik(configuration=conf, tasks=tasks, dt=1.0, solver="daqp", damping=IK_DAMPING,
-                                limits=limits)
+            vel = mink.solve_ik(
+                configuration=conf, tasks=tasks, dt=1.0, solver="daqp", damping=IK_DAMPING, limits=limits
+            )
         except mink.NoSolutionFound as exc:
             raise PreHitInfeasible(f"pre-hit IK has no feasible step: {_ik_failure_reason(pm, conf, coll)}") from exc
-        conf.integrate_inplace(vel, 1.0)
-        e = face.compute_error(conf)
+        conf.integrate_inplace(velocity=vel, dt=1.0)
+        e = face.compute_error(configuration=conf)
         pe, re = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
         if pe < POS_TOL and re < ROT_TOL:
             q_full[idx] = conf.q
@@ -620,8 +648,9 @@ def face_normal_rate(model: mujoco.MjModel, q: np.ndarray, joint: str = "joint7"
     return float(n @ jacp[:, model.joint(joint).dofadr[0]])
 
 
-def backswing(model: mujoco.MjModel, q_goal: np.ndarray, distance: float = DEFAULT_BACKSWING,
-              joint: str = "joint7") -> np.ndarray:
+def backswing(
+    model: mujoco.MjModel, q_goal: np.ndarray, distance: float = DEFAULT_BACKSWING, joint: str = "joint7"
+) -> np.ndarray:
     r"""The stand-off configuration: `joint` turned back by distance / |kappa| rad, away from the ball.
 
     :math:`q_{\text{stand-off}} = q_{\text{goal}} - (s/\kappa)\, e_{\text{joint}}`, see `face_normal_rate`:
@@ -692,8 +721,12 @@ class Trajectory:
         return self.waypoints[k] + s * dq, sd * dq, sdd * dq
 
 
-def time_scale(waypoints: Sequence[np.ndarray], labels: Sequence[str] | None = None,
-               v_max: dict[str, float] | None = None, a_max: dict[str, float] | None = None) -> Trajectory:
+def time_scale(
+    waypoints: Sequence[np.ndarray],
+    labels: Sequence[str] | None = None,
+    v_max: dict[str, float] | None = None,
+    a_max: dict[str, float] | None = None,
+) -> Trajectory:
     r"""Minimum-time rest-to-rest time scaling of the joint path through `waypoints` (robot coordinates).
 
     Segment k with :math:`\Delta = W_{k+1} - W_k` gets
@@ -704,17 +737,17 @@ def time_scale(waypoints: Sequence[np.ndarray], labels: Sequence[str] | None = N
     W = np.array([np.asarray(w, float) for w in waypoints])
     vm = np.array([(v_max or V_MAX)[n] for n in ROBOT_JOINTS])
     am = np.array([(a_max or A_MAX)[n] for n in ROBOT_JOINTS])
-    durs, sv, sa = [], [], []
-    for k in range(len(W) - 1):
+    K = len(W) - 1
+    durs, sv, sa = np.zeros(K), np.ones(K), np.ones(K)
+    for k in range(K):
         dq = np.abs(W[k + 1] - W[k])
-        if dq.max() < 1e-12:
-            durs.append(0.0), sv.append(1.0), sa.append(1.0)
-            continue
-        v = float(np.min(vm[dq > 0] / dq[dq > 0]))
-        a = float(np.min(am[dq > 0] / dq[dq > 0]))
-        durs.append(_trapezoid(v, a)), sv.append(v), sa.append(a)
+        moving = dq > 1e-12
+        if moving.any():  # a segment of zero length takes no time
+            sv[k] = float(np.min(vm[moving] / dq[moving]))
+            sa[k] = float(np.min(am[moving] / dq[moving]))
+            durs[k] = _trapezoid(sv[k], sa[k])
     names = tuple(labels) if labels is not None else tuple(f"w{k}" for k in range(len(W)))
-    traj = Trajectory(W, np.array(durs), np.array(sv), np.array(sa), names, np.zeros(0), np.zeros((0, W.shape[1])))
+    traj = Trajectory(W, durs, sv, sa, names, np.zeros(0), np.zeros((0, W.shape[1])))
     times = np.append(np.arange(0.0, traj.duration, SAMPLE_DT), traj.duration)
     q = np.array([traj.evaluate(t)[0] for t in times])
     return dataclasses.replace(traj, times=times, q=q)
@@ -774,36 +807,43 @@ def _check_launch(v0: np.ndarray) -> np.ndarray:
         raise PreHitInfeasible(f"launch velocity must be a finite non-zero 3-vector, got {v0}")
     u = v0 / np.linalg.norm(v0)
     if u[2] <= 0.0:
-        raise PreHitInfeasible(f"launch direction {np.round(u, 3).tolist()} points downwards (or level): "
-                               "the face would drive the ball into the tee")
+        raise PreHitInfeasible(
+            f"launch direction {np.round(u, 3).tolist()} points downwards (or level): "
+            "the face would drive the ball into the tee"
+        )
     if u[0] < 0.0:
-        raise PreHitInfeasible(f"launch direction {np.round(u, 3).tolist()} points backwards (-x, away from the "
-                               "court); the robot's stance behind the tee only serves forward shots")
+        raise PreHitInfeasible(
+            f"launch direction {np.round(u, 3).tolist()} points backwards (-x, away from the "
+            "court); the robot's stance behind the tee only serves forward shots"
+        )
     return v0
 
 
 def _retreat_pose(pm: PlanningModel, q_app: np.ndarray) -> np.ndarray | None:
     """IK for the approach pose's club pulled back along its shaft and lifted; None if it fails."""
     m = pm.model
-    conf = mink.Configuration(m, q_app.copy())
+    conf = mink.Configuration(model=m, q=q_app.copy())
     conf.data.mocap_pos[:] = pm.data.mocap_pos
     conf.update()
-    T = conf.get_transform_frame_to_world("club", "body")
+    T = conf.get_transform_frame_to_world(frame_name="club", frame_type="body")
     shaft = T.rotation().as_matrix()[:, 2]  # club z: from the flange towards the head
     offset = -RETRACT_DISTANCE * shaft + np.array([0.0, 0.0, RETRACT_LIFT])
-    target = mink.SE3.from_rotation_and_translation(T.rotation(), T.translation() + offset)
+    target = mink.SE3.from_rotation_and_translation(rotation=T.rotation(), translation=T.translation() + offset)
     task = mink.FrameTask(frame_name="club", frame_type="body", position_cost=1.0, orientation_cost=1.0)
-    task.set_target(target)
+    task.set_target(transform_target_to_world=target)
     posture = mink.PostureTask(model=m, cost=1e-3)
-    posture.set_target(q_app)
+    posture.set_target(target_q=q_app)
     steps = {n: IK_STEP[0] if n in BASE_JOINTS else IK_STEP[1] for n in ROBOT_JOINTS}
-    limits = [mink.ConfigurationLimit(model=m, min_distance_from_limits=LIMIT_MARGIN),
-              mink.VelocityLimit(model=m, velocities=steps)]
+    limits = [
+        mink.ConfigurationLimit(model=m, min_distance_from_limits=LIMIT_MARGIN),
+        mink.VelocityLimit(model=m, velocities=steps),
+    ]
     for _ in range(300):
-        vel = mink.solve_ik(configuration=conf, tasks=[task, posture], dt=1.0, solver="daqp", damping=IK_DAMPING,
-                            limits=limits)
-        conf.integrate_inplace(vel, 1.0)
-        e = task.compute_error(conf)
+        vel = mink.solve_ik(
+            configuration=conf, tasks=[task, posture], dt=1.0, solver="daqp", damping=IK_DAMPING, limits=limits
+        )
+        conf.integrate_inplace(velocity=vel, dt=1.0)
+        e = task.compute_error(configuration=conf)
         if np.linalg.norm(e[:3]) < 1e-3 and np.linalg.norm(e[3:]) < 1e-2:
             return conf.q.copy()
     return None
@@ -813,8 +853,14 @@ def _merge(reports: Sequence[ClearanceReport]) -> ClearanceReport:
     """The clearance of a path from those of its segments."""
     lo = min(reports, key=lambda r: r.min_distance)
     lo_env = min(reports, key=lambda r: r.min_env)
-    return ClearanceReport(lo.min_distance, lo.pair, lo_env.min_env, lo_env.env_pair,
-                           min(r.certified for r in reports), sum(r.checks for r in reports))
+    return ClearanceReport(
+        lo.min_distance,
+        lo.pair,
+        lo_env.min_env,
+        lo_env.env_pair,
+        min(r.certified for r in reports),
+        sum(r.checks for r in reports),
+    )
 
 
 def _path_report(pm: PlanningModel, traj: Trajectory) -> ClearanceReport:
@@ -827,8 +873,9 @@ def _path_report(pm: PlanningModel, traj: Trajectory) -> ClearanceReport:
     return _merge(reports)
 
 
-def _needed_backswing(pm: PlanningModel, model: mujoco.MjModel, q_goal: np.ndarray, idx: np.ndarray,
-                      start: float) -> float | None:
+def _needed_backswing(
+    pm: PlanningModel, model: mujoco.MjModel, q_goal: np.ndarray, idx: np.ndarray, start: float
+) -> float | None:
     """Smallest backswing (5 mm grid above `start`, up to 0.25 m) whose stand-off keeps `PLAN_CLEARANCE`."""
     for d in np.arange(start + 0.005, 0.2501, 0.005):
         if clearance(pm, backswing(model, q_goal, float(d))[idx])[0] >= PLAN_CLEARANCE:
@@ -836,8 +883,13 @@ def _needed_backswing(pm: PlanningModel, model: mujoco.MjModel, q_goal: np.ndarr
     return None
 
 
-def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAULT_BACKSWING,
-                q_start: np.ndarray | None = None, p_ball: np.ndarray | None = None) -> PreHitResult:
+def plan_prehit(
+    scene: Scene,
+    v0: np.ndarray,
+    backswing_distance: float = DEFAULT_BACKSWING,
+    q_start: np.ndarray | None = None,
+    p_ball: np.ndarray | None = None,
+) -> PreHitResult:
     """Plan the pre-hit: goal IK, stand-off, collision-free minimum-time trajectory from `q_start`.
 
     Args:
@@ -849,9 +901,9 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
 
     Raises:
         PreHitInfeasible: the launch direction is not served (downwards, backwards), the IK fails
-            (reason: base slide range, joint limits, collisions), joint 7 has no room for the
-            backswing, the stand-off comes closer than `PLAN_CLEARANCE` to anything (the message
-            gives the backswing that would clear the tee), or no candidate path keeps `PLAN_CLEARANCE`.
+            (reason: base slide range, joint limits, collisions), the stand-off or the start comes
+            closer than `PLAN_CLEARANCE` to anything (for the club against the tee the message gives
+            the backswing that would clear it), or no candidate path keeps `PLAN_CLEARANCE`.
     """
     t0 = time.perf_counter()
     v0 = _check_launch(v0)
@@ -884,16 +936,29 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
         msg = f"at the stand-off ({backswing_distance * 100:.1f} cm backswing) {pair} are {d_stand * 1e3:.1f} mm apart"
         if any(c in pair for c in ("club_head", "hosel", "shaft")) and any(o in pair for o in ("ball", "tee")):
             need = _needed_backswing(pm, model, q_goal, idx, backswing_distance)
-            msg += (f"; a backswing_distance of {need:.3f} m would clear it" if need is not None
-                    else "; no backswing up to 0.25 m clears it")
+            msg += (
+                f"; a backswing_distance of {need:.3f} m would clear it"
+                if need is not None
+                else "; no backswing up to 0.25 m clears it"
+            )
         raise PreHitInfeasible(msg + f" (need >= {PLAN_CLEARANCE * 1e3:.0f} mm)")
+    d_start, k_start = clearance(pm, r_start)
+    if d_start < PLAN_CLEARANCE:
+        raise PreHitInfeasible(
+            f"the start configuration is too close: {pm.pair_name(k_start)} at "
+            f"{d_start * 1e3:.1f} mm (need >= {PLAN_CLEARANCE * 1e3:.0f} mm)"
+        )
     pm.data.qpos[:] = r_stand
     mujoco.mj_kinematics(pm.model, pm.data)
     T_face = T_world_frame(pm.model, pm.data, FACE_SITE, "site")
 
-    candidates = sorted([(time_scale([r_start, r_stand], ["start", "stand-off"]), "direct"),
-                         (time_scale([r_start, r_app, r_stand], ["start", "approach", "stand-off"]), "swing")],
-                        key=lambda c: c[0].duration)
+    candidates = sorted(
+        [
+            (time_scale([r_start, r_stand], ["start", "stand-off"]), "direct"),
+            (time_scale([r_start, r_app, r_stand], ["start", "approach", "stand-off"]), "swing"),
+        ],
+        key=lambda c: c[0].duration,
+    )
     tried: list[tuple[str, ClearanceReport]] = []
     for attempt in range(2):
         if attempt == 1:  # both short paths collide: add the retreat via-point
@@ -905,14 +970,26 @@ def plan_prehit(scene: Scene, v0: np.ndarray, backswing_distance: float = DEFAUL
         for traj, name in candidates:
             rep = _path_report(pm, traj)
             if rep.min_distance >= PLAN_CLEARANCE:
-                return PreHitResult(v0=v0, p_ball=p_ball, backswing_distance=backswing_distance, q_start=q_start,
-                                    q_goal=q_goal, q_standoff=q_stand, T_world_face_standoff=T_face, trajectory=traj,
-                                    path=name, ik=ik, planned_clearance=rep, ik_time=t_ik,
-                                    plan_time=time.perf_counter() - t1)
+                return PreHitResult(
+                    v0=v0,
+                    p_ball=p_ball,
+                    backswing_distance=backswing_distance,
+                    q_start=q_start,
+                    q_goal=q_goal,
+                    q_standoff=q_stand,
+                    T_world_face_standoff=T_face,
+                    trajectory=traj,
+                    path=name,
+                    ik=ik,
+                    planned_clearance=rep,
+                    ik_time=t_ik,
+                    plan_time=time.perf_counter() - t1,
+                )
             tried.append((name, rep))
     detail = ", ".join(f"'{n}' {r.min_distance * 1e3:.1f} mm ({r.pair})" for n, r in tried)
-    raise PreHitInfeasible(f"no collision-free approach to the stand-off (need >= {PLAN_CLEARANCE * 1e3:.0f} mm): "
-                           f"{detail}")
+    raise PreHitInfeasible(
+        f"no collision-free approach to the stand-off (need >= {PLAN_CLEARANCE * 1e3:.0f} mm): {detail}"
+    )
 
 
 def _servo_gains(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -991,6 +1068,15 @@ def execute_prehit(scene: Scene, data: mujoco.MjData, result: PreHitResult) -> P
     pe, re = pose_error(T_world_frame(model, data, FACE_SITE, "site"), result.T_world_face_standoff)
     executed = path_clearance(pm, path[:n])
     disturbance = float(np.linalg.norm(data.body("ball").xpos - p_ball0))
-    return dataclasses.replace(result, pos_err=pe, rot_err_deg=float(np.degrees(re)), executed_clearance=executed,
-                               ball_disturbance_m=disturbance, settled=settled, settle_time=t_hold, tracking_err=track,
-                               exec_sim_time=n_steps * h + t_hold, exec_wall_time=time.perf_counter() - t0)
+    return dataclasses.replace(
+        result,
+        pos_err=pe,
+        rot_err_deg=float(np.degrees(re)),
+        executed_clearance=executed,
+        ball_disturbance_m=disturbance,
+        settled=settled,
+        settle_time=t_hold,
+        tracking_err=track,
+        exec_sim_time=n_steps * h + t_hold,
+        exec_wall_time=time.perf_counter() - t0,
+    )

@@ -8,7 +8,10 @@ servos, and the launch velocity of the ball is recorded.
 Strike mode (velocity servos)
 -----------------------------
 `strike_model` / `enter_strike_mode` turn actuators ``actuator7`` and ``actuator6`` into velocity
-servos, :math:`\tau = k_v (u - \dot q)` (``gainprm[0] = kv``, ``biasprm = (0, 0, -kv)``). MuJoCo's
+servos with a feed-forward of the joint's viscous damping b (0.5 N m s/rad),
+:math:`\tau = k_v (u - \dot q) + b u` (``gainprm[0] = kv + b``, ``biasprm = (0, 0, -kv)``), so that
+the steady state is exactly :math:`\dot q = u` (a plain servo would settle at
+:math:`k_v u / (k_v + b)`, 7 % slow for joint 7); the feed-forward does not change the feedback. MuJoCo's
 Euler integrator treats actuator damping explicitly, so per joint the velocity error shrinks by
 :math:`1 - \beta` per step with :math:`\beta = h k_v / I_{\mathrm{eff}}`, where
 :math:`I_{\mathrm{eff}} = 1 / (M^{-1})_{ii}` is the inertia the joint feels with all other joints
@@ -16,9 +19,10 @@ free. Stable for :math:`0 < \beta < 2`, without overshoot for :math:`\beta < 1`.
 poses :math:`I_{\mathrm{eff}} \in [0.0068, 0.0083]` kg m^2 for joint 7 (never below its armature
 0.005) and :math:`[0.038, 0.078]` kg m^2 for joint 6, so `KV` = (7, 40) N m s/rad gives
 :math:`\beta \in [0.42, 0.51]` and :math:`[0.26, 0.53]`: time constants
-:math:`\tau = -h / \ln(1 - \beta)` of 0.7 ms and at most 1.7 ms; the commanded speed is reached
-to 1e-3 within 5 ms. (``tests/test_strike.py`` checks the spectral radius of the whole explicit
-velocity feedback, the other position servos included, over random poses.)
+:math:`\tau = -h / \ln(1 - \beta)` of 0.7 ms and at most 1.7 ms. Joint 7 reaches 90 % of the
+command within 2 ms, joint 6 within 4 ms, and both are within 0.15 rad/s after 10 ms; the slow
+tail is the recoil of the position-held wrist (joint 5) and the coupling of the two joints. (``tests/test_strike.py`` checks the spectral radius of
+the semi-implicit Euler map with all explicit servo gains over random poses.)
 
 The force limits of the two servos are switched off in strike mode: the paper commands about
 -50 rad/s, twenty times the real iiwa's 2.36 rad/s, and the 40 N m of the real wrist drives would
@@ -83,7 +87,7 @@ STRIKE_JOINTS = ("joint7", "joint6")  # column order of qdot: q1 (last joint), q
 STRIKE_ACTUATORS = ("actuator7", "actuator6")
 KV = (7.0, 40.0)  # N m s/rad, velocity-servo gains of (joint7, joint6); see the module docstring
 QDOT_LIMIT = 120.0  # rad/s, control range of the velocity servos in strike mode
-STEPS = 50  # simulation steps of one strike (25 ms at 0.5 ms)
+STEPS = 40  # simulation steps of one strike (20 ms at 0.5 ms)
 READ_STEPS = 4  # the launch is read this many steps (2 ms) after the separation snapshot
 SETTLE_STEPS = 200  # steps (0.1 s) the ball settles on the tee before a strike
 BACKSWING = 0.03  # m, the face starts this far behind the ball along its arc (`prehit.backswing`)
@@ -122,7 +126,7 @@ def _set_velocity_mode(model: mujoco.MjModel) -> SavedActuators:
                            model.actuator_ctrlrange[list(ids)].copy(), model.actuator_forcelimited[list(ids)].copy())
     for a, kv in zip(ids, KV):
         model.actuator_gainprm[a, :] = 0.0
-        model.actuator_gainprm[a, 0] = kv
+        model.actuator_gainprm[a, 0] = kv + model.dof_damping[model.jnt_dofadr[model.actuator_trnid[a, 0]]]
         model.actuator_biasprm[a, :] = 0.0
         model.actuator_biasprm[a, 2] = -kv
         model.actuator_ctrlrange[a] = (-QDOT_LIMIT, QDOT_LIMIT)
@@ -219,17 +223,6 @@ class BallGeoms:
                    float(ball.size[0]))
 
 
-def _quat_mat(xp: Any, q: Any) -> Any:
-    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4) in MuJoCo's (w, x, y, z) order."""
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    rows = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    return xp.stack([xp.stack(r, axis=-1) for r in rows], axis=-2)
-
-
 def _sdf(xp: Any, kind: str, p: Any, s: Any) -> Any:
     """Exact signed distance from local points p (..., n, 3) to n geoms of one type with sizes s (n, 3)."""
     if kind == "sphere":
@@ -246,24 +239,23 @@ def _sdf(xp: Any, kind: str, p: Any, s: Any) -> Any:
     return xp.sqrt(xp.sum(xp.maximum(q, 0.0) ** 2, axis=-1)) + xp.minimum(xp.max(q, axis=-1), 0.0)
 
 
-def geom_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_quat: Any) -> Any:
+def geom_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_rot: Any) -> Any:
     r"""Signed distances (..., ng) from the ball's surface to the geoms of `geo`; < 0 means penetration.
 
-    ``p_ball`` (..., 3) is the ball centre, ``body_pos`` (..., nb, 3) and ``body_quat`` (..., nb, 4)
-    the world poses of ``geo.bodies``. The ball centre in geom i's frame is
-    :math:`p_i = R_{g,i}^\top (R_b^\top (p - x_b) - x_{g,i})`, and the distance is the geom's exact
-    SDF at :math:`p_i` minus the ball radius. `xp` is ``numpy`` or ``jax.numpy``.
+    ``p_ball`` (..., 3) is the ball centre, ``body_pos`` (..., nb, 3) and ``body_rot`` (..., nb, 3, 3)
+    the world poses of ``geo.bodies`` (MuJoCo's ``xpos``, ``xmat``). The ball centre in geom i's
+    frame is :math:`p_i = R_{g,i}^\top (R_b^\top (p - x_b) - x_{g,i})`, and the distance is the
+    geom's exact SDF at :math:`p_i` minus the ball radius. `xp` is ``numpy`` or ``jax.numpy``.
     """
-    rb = _quat_mat(xp, body_quat)
-    pb = xp.einsum("...bji,...bj->...bi", rb, p_ball[..., None, :] - body_pos)  # ball in body frames
+    pb = xp.einsum("...bji,...bj->...bi", body_rot, p_ball[..., None, :] - body_pos)  # ball in body frames
     pg = xp.einsum("gji,...gj->...gi", geo.rot, pb[..., geo.body, :] - geo.pos)  # ball in geom frames
     parts = [_sdf(xp, kind, pg[..., a:b, :], geo.size[a:b]) for kind, a, b in geo.groups]
     return xp.concatenate(parts, axis=-1) - geo.ball_radius
 
 
-def snapshot_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_quat: Any) -> tuple[Any, Any]:
+def snapshot_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_rot: Any) -> tuple[Any, Any]:
     """(head distance (...,), smallest distance of any other robot geom (...,)) of the position test."""
-    d = geom_distances(xp, geo, p_ball, body_pos, body_quat)
+    d = geom_distances(xp, geo, p_ball, body_pos, body_rot)
     ng = d.shape[-1]
     others = [i for i in range(ng) if i != geo.head]
     return d[..., geo.head], xp.min(d[..., others], axis=-1)
@@ -358,7 +350,7 @@ def standoff_problems(model: mujoco.MjModel, q: np.ndarray, head_touch: bool = F
     d = mujoco.MjData(model)
     d.qpos[:] = q
     mujoco.mj_kinematics(model, d)
-    dist = geom_distances(np, geo, d.xpos[geo.ball_body], d.xpos[geo.bodies], d.xquat[geo.bodies])
+    dist = geom_distances(np, geo, d.xpos[geo.ball_body], d.xpos[geo.bodies], d.xmat[geo.bodies].reshape(-1, 3, 3))
     out = [f"{geo.names[i]} {1000 * dist[i]:.1f} mm from the ball" for i in range(len(dist))
            if i != geo.head and dist[i] < CLEARANCE]
     if not head_touch and dist[geo.head] < 0:

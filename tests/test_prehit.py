@@ -40,7 +40,7 @@ from mjgolf.prehit import (
 from mjgolf.scene import ball_start, build_scene, build_strike_scene
 from mjgolf.shoot import Shooter
 
-N_HOLES = 8  # full plan + execution in the trial scene; the benchmark does 60
+N_HOLES = 12  # full plan + execution in the trial scene; the benchmark does 60
 
 
 @pytest.fixture(scope="module")
@@ -137,8 +137,15 @@ def test_collision_limit_keeps_the_base_off_the_tee(scene, pm, cfg, launches):
     fromto = np.empty(6)
     dist = {}
     for avoid in (True, False):
-        ik = solve_goal(scene.model, data.qpos.copy(), launches[0], ball_start(cfg), cfg, q_posture=q_posture,
-                        avoid_collisions=avoid)
+        ik = solve_goal(
+            scene.model,
+            data.qpos.copy(),
+            launches[0],
+            ball_start(cfg),
+            cfg,
+            q_posture=q_posture,
+            avoid_collisions=avoid,
+        )
         assert ik.pos_err < POS_TOL and ik.rot_err < ROT_TOL
         d = mujoco.MjData(m)
         d.mocap_pos[:] = pm.data.mocap_pos
@@ -189,8 +196,11 @@ def brute_clearance_env(pm, q: np.ndarray) -> float:
     mujoco.mj_kinematics(m, d)
     fromto = np.empty(6)
     env = {m.geom(n).id for n in ("ball", "tee", "ground")}
-    return min(mujoco.mj_geomDistance(m, d, int(a), int(b), DIST_MAX, fromto)
-               for a, b in pm.clearance_pairs if {int(a), int(b)} & env)
+    return min(
+        mujoco.mj_geomDistance(m, d, int(a), int(b), DIST_MAX, fromto)
+        for a, b in pm.clearance_pairs
+        if {int(a), int(b)} & env
+    )
 
 
 def test_clearance_equals_brute_force_at_random_configurations(pm, cfg):
@@ -313,8 +323,10 @@ def test_plan_and_execute_meet_the_acceptance_numbers(cfg, shooter):
         assert res.ball_disturbance_m < 5e-4
         # the ball never touched the robot
         robot_bodies = {trial.model.body(n).id for n in ("base", "club", *[f"link{i}" for i in range(8)])}
-        assert not any(trial.model.geom_bodyid[c.geom1] in robot_bodies or trial.model.geom_bodyid[c.geom2]
-                       in robot_bodies for c in data.contact[: data.ncon])
+        assert not any(
+            trial.model.geom_bodyid[c.geom1] in robot_bodies or trial.model.geom_bodyid[c.geom2] in robot_bodies
+            for c in data.contact[: data.ncon]
+        )
 
 
 def test_regulation_ball_plans_and_executes():
@@ -329,6 +341,46 @@ def test_regulation_ball_plans_and_executes():
     assert res.executed_clearance.min_distance >= CLEARANCE_MIN and res.ball_disturbance_m < 5e-4
 
 
+def test_via_points_when_the_direct_path_collides(scene, pm, cfg, launches):
+    """Start with the head beyond the ball: the straight paths sweep the club through it."""
+    data = mujoco.MjData(scene.model)
+    scene.reset(data)
+    ik = solve_goal(scene.model, data.qpos.copy(), launches[0], ball_start(cfg), cfg)
+    q_start = ik.q.copy()
+    q_start[scene.model.joint("joint7").qposadr[0]] -= 0.9  # the follow-through side of the ball
+    q_start[scene.model.joint("joint2").qposadr[0]] -= 0.3
+    pm.set_ball(ball_start(cfg))
+    assert clearance(pm, robot(scene.model, q_start))[0] >= PLAN_CLEARANCE
+    plan = plan_prehit(scene, launches[0], q_start=q_start)
+    assert plan.path in ("swing", "retract")
+    pm.set_ball(ball_start(cfg))
+    direct = segment_clearance(pm, robot(scene.model, q_start), robot(scene.model, plan.q_standoff))
+    assert direct.min_distance < PLAN_CLEARANCE
+    traj = plan.trajectory
+    dense = min(
+        brute_clearance(pm, a + s * (b - a))
+        for a, b in zip(traj.waypoints[:-1], traj.waypoints[1:], strict=True)
+        for s in np.linspace(0, 1, 201)
+    )
+    assert dense >= plan.planned_clearance.certified >= CLEARANCE_MIN - 1e-9
+    data.qpos[:] = q_start
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(scene.model, data)
+    res = execute_prehit(scene, data, plan)
+    assert res.pos_err < 1e-3 and res.executed_clearance.min_distance >= CLEARANCE_MIN
+    assert res.ball_disturbance_m < 5e-4
+
+
+def test_start_in_collision_is_rejected(scene, cfg, launches):
+    data = mujoco.MjData(scene.model)
+    scene.reset(data)
+    ik = solve_goal(scene.model, data.qpos.copy(), launches[0], ball_start(cfg), cfg)
+    q_start = ik.q.copy()
+    q_start[scene.model.joint("joint7").qposadr[0]] -= 0.3  # the head inside the ball
+    with pytest.raises(PreHitInfeasible, match="start configuration"):
+        plan_prehit(scene, launches[0], q_start=q_start)
+
+
 def test_execute_requires_the_start_configuration(scene, plan):
     data = mujoco.MjData(scene.model)
     scene.reset(data)
@@ -341,13 +393,16 @@ def test_execute_requires_the_start_configuration(scene, plan):
 # infeasible targets
 
 
-@pytest.mark.parametrize(("v0", "reason"), [
-    ((3.0, 0.0, -1.0), "downwards"),
-    ((5.0, 1.0, 0.0), "downwards"),
-    ((-3.6, 0.0, 12.5), "backwards"),
-    ((0.0, 0.0, 0.0), "finite non-zero"),
-    ((np.nan, 0.0, 1.0), "finite non-zero"),
-])
+@pytest.mark.parametrize(
+    ("v0", "reason"),
+    [
+        ((3.0, 0.0, -1.0), "downwards"),
+        ((5.0, 1.0, 0.0), "downwards"),
+        ((-3.6, 0.0, 12.5), "backwards"),
+        ((0.0, 0.0, 0.0), "finite non-zero"),
+        ((np.nan, 0.0, 1.0), "finite non-zero"),
+    ],
+)
 def test_launch_directions_the_stage_does_not_serve(scene, v0, reason):
     with pytest.raises(PreHitInfeasible, match=reason):
         plan_prehit(scene, np.array(v0))

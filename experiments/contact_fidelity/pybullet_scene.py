@@ -233,6 +233,25 @@ def apply_contact_settings(settings: PbSettings, c: int, ball: int, e: float, cl
                      spinningFriction=0.0, physicsClientId=c, **settings.contact)
 
 
+def quat_to_mat(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of (w, x, y, z) quaternions (..., 4)."""
+    w, x, y, z = (q[..., i] for i in range(4))
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def _orientation_arg(quat: np.ndarray) -> np.ndarray:
+    """Body orientations in the form `mjgolf.strike.geom_distances` takes: (w, x, y, z) quaternions or
+    rotation matrices (MuJoCo's ``xmat``), judged by the name of its last parameter."""
+    import inspect
+
+    last = list(inspect.signature(mjstrike.geom_distances).parameters)[-1]
+    return quat if "quat" in last else quat_to_mat(quat)
+
+
 # --------------------------------------------------------------------------------- canonical impact
 
 
@@ -468,7 +487,7 @@ class PbStrikeWorld:
         that step (frac = 1): the ball has its launch velocity from the next snapshot on.
         """
         bp, bq, pb, vb, f_club, f_other = self.snapshots(qdot, dq0)
-        dh, do = mjstrike.snapshot_distances(np, self.geo, pb, bp, bq)
+        dh, do = mjstrike.snapshot_distances(np, self.geo, pb, bp, _orientation_arg(bq))
         dh_eff = np.where(f_club & (dh >= 0.0), -1e-12, dh)
         do_eff = np.where(f_other & (do >= 0.0), -1e-12, do)
         r = mjstrike.classify(np, dh_eff[None], do_eff[None], pb[None], vb[None])
