@@ -143,8 +143,10 @@ def mujoco_impact(model: mujoco.MjModel, geom: ImpactGeometry, case: ImpactCase)
     h = case.timestep
     hit, quiet, prev = False, 0, np.zeros(3)
     n_max = int(math.ceil(time_limit(gap, case.speed, h) / h))
-    for k in range(n_max):
+    steps = 0
+    while steps < n_max:
         mujoco.mj_step(model, d)
+        steps += 1
         v = d.qvel[6:9]
         if np.abs(v - prev).max() > 1e-12:
             hit, quiet = True, 0
@@ -154,7 +156,7 @@ def mujoco_impact(model: mujoco.MjModel, geom: ImpactGeometry, case: ImpactCase)
         if hit and quiet >= 3 and d.qpos[1] - d.qpos[8] >= geom.half[1] + geom.radius:  # constant and clear
             break
     return dict(v_ball=d.qvel[6:9].copy(), v_head=d.qvel[0:3].copy(), p_ball=d.qpos[7:10].copy(),
-                p_head=d.qpos[0:3].copy(), steps=k + 1)
+                p_head=d.qpos[0:3].copy(), steps=steps)
 
 
 # ------------------------------------------------------------------------------------------------ MJX

@@ -147,7 +147,8 @@ def _collision(model: mujoco.MjModel, g: int) -> str:
     else:
         raise ValueError(f"geom {g} ({model.geom(g).name!r}) has type {t}, which the URDF writer does not support")
     name = model.geom(g).name or f"geom{g}"
-    return f'<collision name="{name}">{_origin(model.geom_pos[g], model.geom_quat[g])}<geometry>{shape}</geometry></collision>'
+    origin = _origin(model.geom_pos[g], model.geom_quat[g])
+    return f'<collision name="{name}">{origin}<geometry>{shape}</geometry></collision>'
 
 
 def _joint_xml(model: mujoco.MjModel, j: int, parent: str, child: str, pos: np.ndarray, quat: np.ndarray) -> str:
@@ -182,8 +183,8 @@ def urdf_from_model(model: mujoco.MjModel, skip_bodies: tuple[str, ...] = ("ball
             raise ValueError(f"body {name!r} hangs from a skipped body")
         cols = "".join(_collision(model, g) for g in range(model.ngeom)
                        if model.geom_bodyid[g] == b and (model.geom_contype[g] or model.geom_conaffinity[g]))
-        link = (f'<link name="{name}">{_inertial(model.body_mass[b], model.body_ipos[b], model.body_iquat[b], model.body_inertia[b])}'
-                f"{cols}</link>")
+        inertial = _inertial(model.body_mass[b], model.body_ipos[b], model.body_iquat[b], model.body_inertia[b])
+        link = f'<link name="{name}">{inertial}{cols}</link>'
         prev, pos, quat = names[parent], model.body_pos[b], model.body_quat[b]
         if not jids:
             joints.append(f'<joint name="{name}__fixed" type="fixed"><parent link="{prev}"/><child link="{name}"/>'
@@ -191,8 +192,8 @@ def urdf_from_model(model: mujoco.MjModel, skip_bodies: tuple[str, ...] = ("ball
         for i, j in enumerate(jids):
             child = name if i == len(jids) - 1 else f"{name}__{model.joint(j).name}"
             if child != name:
-                tiny = DUMMY_MASS * 1e-4
-                links.append(f'<link name="{child}">{_inertial(DUMMY_MASS, np.zeros(3), ident, np.full(3, tiny))}</link>')
+                dummy = _inertial(DUMMY_MASS, np.zeros(3), ident, np.full(3, DUMMY_MASS * 1e-4))
+                links.append(f'<link name="{child}">{dummy}</link>')
             joints.append(_joint_xml(model, j, prev, child, pos if i == 0 else np.zeros(3), quat if i == 0 else ident))
             prev = child
         links.append(link)
@@ -277,15 +278,18 @@ def pb_impact(settings: PbSettings, case: ImpactCase, half: np.ndarray, m_head: 
         hs = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(map(float, half)), physicsClientId=c)
         bs = p.createCollisionShape(p.GEOM_SPHERE, radius=radius, physicsClientId=c)
         head = p.createMultiBody(m_head, hs, basePosition=[0, 0, 0], physicsClientId=c)
-        ball = p.createMultiBody(m_ball, bs, basePosition=[case.offset, -(half[1] + radius + gap), 0], physicsClientId=c)
+        start = [case.offset, -(half[1] + radius + gap), 0]
+        ball = p.createMultiBody(m_ball, bs, basePosition=start, physicsClientId=c)
         for b in (head, ball):
             _no_damping(b, -1, c)
         apply_contact_settings(settings, c, ball, case.e, (head, -1))
         p.resetBaseVelocity(head, [0, -case.speed, 0], [0, 0, 0], physicsClientId=c)
         n_max = int(math.ceil(t_max / h))
         hit, quiet, prev = False, 0, np.zeros(3)
-        for k in range(n_max):
+        steps = 0
+        while steps < n_max:
             p.stepSimulation(physicsClientId=c)
+            steps += 1
             v = np.array(p.getBaseVelocity(ball, physicsClientId=c)[0])
             if np.abs(v - prev).max() > 1e-12:
                 hit, quiet = True, 0
@@ -301,7 +305,7 @@ def pb_impact(settings: PbSettings, case: ImpactCase, half: np.ndarray, m_head: 
         vh = np.array(p.getBaseVelocity(head, physicsClientId=c)[0])
         pb = np.array(p.getBasePositionAndOrientation(ball, physicsClientId=c)[0])
         ph = np.array(p.getBasePositionAndOrientation(head, physicsClientId=c)[0])
-        return dict(v_ball=vb, v_head=vh, p_ball=pb, p_head=ph, steps=k + 1)
+        return dict(v_ball=vb, v_head=vh, p_ball=pb, p_head=ph, steps=steps)
     finally:
         p.disconnect(physicsClientId=c)
 
@@ -453,7 +457,7 @@ class PbStrikeWorld:
         p.restoreState(self._state, physicsClientId=c)
         if dq0 is not None:  # perturbed initial joint angles (arm joints joint1..joint7)
             q = self.setup.q_standoff.copy()
-            for n, dq in zip([f"joint{i}" for i in range(1, 8)], dq0):
+            for n, dq in zip([f"joint{i}" for i in range(1, 8)], dq0, strict=True):
                 q[self.qadr[n]] += dq
             self._set_robot(q)
         self._hold(qdot)  # motor settings persist over the steps

@@ -100,7 +100,8 @@ def impact_tables(imp: dict[str, Any]) -> str:
                 for h in sorted({r["timestep"] for r in sel if r["engine"] == eng}, reverse=True):
                     cells = [eng, _h(h)]
                     for v in speeds:
-                        r = next((r for r in sel if r["engine"] == eng and r["timestep"] == h and r["speed"] == v), None)
+                        r = next((r for r in sel if r["engine"] == eng and r["timestep"] == h and r["speed"] == v),
+                                 None)
                         if r is None:
                             cells.append("")
                             continue
@@ -224,7 +225,7 @@ def strike_tables(st: dict[str, Any]) -> str:
             rows.append([_label(e), nm["n"], _vec(nm["nn_detrended"]), _vec(nm["nn_raw"]), _vec(nm["pairs_detrended"]),
                          _vec(nm["local_linear"]), _vec(nm["local_linear_robust"])])
     anchor = ["authors' PyBullet dataset (anchor)", "6.5k", " / ".join(map(str, ANCHOR)), "", "", "", ""]
-    nb_head = ["engine", "n", "nn detrended", "nn raw", f"pairs < 0.5 rad/s, detrended", "local linear (k=12)",
+    nb_head = ["engine", "n", "nn detrended", "nn raw", "pairs < 0.5 rad/s, detrended", "local linear (k=12)",
                "local linear, robust (1.4826 MAD)"]
     return "\n\n".join([
         f"Command: the sampler mean {_vec(st['mean'], '.2f')} rad/s (q1 = joint 7, q2 = joint 6); "
@@ -300,7 +301,7 @@ def plot_strikes(st: dict[str, Any], results: dict[str, Any], qdot: np.ndarray, 
     fig, ax = plt.subplots(figsize=(8, 3.4))
     eng = st["engines"]
     x = np.arange(len(eng))
-    for k, (comp, col) in enumerate(zip(("vx", "vy", "vz"), ("tab:blue", "tab:orange", "tab:green"))):
+    for k, (comp, col) in enumerate(zip(("vx", "vy", "vz"), ("tab:blue", "tab:orange", "tab:green"), strict=True)):
         vals = [(e["dataset"].get("neighbours_ok", {}).get("nn_detrended") or [np.nan] * 3)[k] for e in eng]
         ax.bar(x + (k - 1) * 0.26, vals, 0.26, color=col, label=f"{comp}")
         ax.axhline(ANCHOR[k], color=col, ls="--", lw=0.9)
@@ -330,8 +331,8 @@ def write_report(out_dir: Path, res: dict[str, Any], plots: list[str]) -> Path:
         + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + ".",
         "",
         f"PyBullet: {'available, ' + pb['version'] if pb['available'] else pb['version']}."
-        + ("" if pb["available"] else " **The PyBullet parts are reported as not installed** "
-           "(install the extra: `pip install -e .[pybullet]`)."),
+        + ("" if pb["available"] else " **The PyBullet parts were not run** (PyBullet is an optional extra: "
+           "`pip install -e .[pybullet]`)."),
         "",
         "## Settings",
         "",
@@ -353,6 +354,7 @@ def write_report(out_dir: Path, res: dict[str, Any], plots: list[str]) -> Path:
         "(`tunnel`), is never hit (`no_contact`) or is slower than the head (`slow`); failures are excluded from "
         "the error statistics.",
         "",
+        "" if pb["available"] else f"PyBullet rows: {pb['version']}.\n",
         impact_tables(imp),
         "",
         mjx_impact_table(imp),
@@ -364,14 +366,16 @@ def write_report(out_dir: Path, res: dict[str, Any], plots: list[str]) -> Path:
         lines.append("Not run.")
     else:
         lines += [
-            f"The strike of `mjgolf.strike` (stand-off '{st['standoff_source']}', court-centre launch "
+            f"The strike of `mjgolf.strike` (stand-off: {st['standoff']}; court-centre launch "
             f"{_vec(st['v0'], '.2f')} m/s): joint 7 and joint 6 velocity-commanded, the rest held, the launch read "
-            "`READ_STEPS` steps after the separation snapshot and propagated back to the separation instant. "
+            "`READ_STEPS` steps after the separation snapshot (2 ms at 0.5 ms, 20 ms at 1/200 s) and propagated "
+            "back to the separation instant with the exact flight. "
             "PyBullet: `VELOCITY_CONTROL` (force 1e4) on joints 7 and 6, `POSITION_CONTROL` on the others, the "
             "ball settled on the tee, gravity and Stokes drag applied to the ball only (the MuJoCo arm has "
             "gravity compensation); the same position test, plus PyBullet's contact forces (it resolves contacts "
             "before the bodies overlap).",
             "",
+            "" if pb["available"] else f"PyBullet strikes: {pb['version']}.\n",
             strike_tables(st),
             "",
             "Definitions: *nn detrended* = RMS over strikes i of (v_i - v_j) - A (q_i - q_j), j the nearest "

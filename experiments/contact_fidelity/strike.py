@@ -35,8 +35,9 @@ import dataclasses
 import math
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -95,6 +96,16 @@ def make_context(cfg: Config, log: Callable[[str], None] = print) -> StrikeConte
     return StrikeContext(cfg, st, setup, mean, cov, how, time.perf_counter() - t0)
 
 
+def describe_standoff(st: mjstrike.Standoff) -> str:
+    """A short description of the stand-off (its fields vary with the version of `mjgolf.strike`)."""
+    parts = []
+    if hasattr(st, "source"):
+        parts.append(f"IK start {st.source}")
+    if hasattr(st, "backswing"):
+        parts.append(f"backswing {1000 * float(st.backswing):.0f} mm")
+    return ", ".join(parts) or "nominal"
+
+
 def commands(ctx: StrikeContext, n: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).multivariate_normal(ctx.mean, ctx.cov, size=n)
 
@@ -132,7 +143,7 @@ def mujoco_perturbed(ctx: StrikeContext, qdot: np.ndarray, dq0: np.ndarray) -> m
     parts = []
     for dq in dq0:
         q0 = setup.qpos0.copy()
-        for name, d in zip(ARM_JOINTS, dq):
+        for name, d in zip(ARM_JOINTS, dq, strict=True):
             q0[setup.model.jnt_qposadr[setup.model.joint(name).id]] += d
         be = CpuBackend(dataclasses.replace(setup, qpos0=q0), nthread=1)
         parts.append(be.run(np.asarray(qdot, float)[None]))
@@ -389,8 +400,9 @@ def run_all(cfg: Config, n_dataset: int, n_perturb: int, seed: int, pybullet_ok:
             pb_runs: list[tuple[str, float]], n_mjx: int, log: Callable[[str], None] = print) -> dict[str, Any]:
     t0 = time.perf_counter()
     ctx = make_context(cfg, log)
-    log(f"  (b) stand-off ({ctx.standoff.source}) and sampler in {ctx.setup_s:.1f} s; command mean "
-        f"{np.round(ctx.mean, 2).tolist()} rad/s, std {np.round(np.sqrt(np.diag(ctx.cov)), 2).tolist()} ({ctx.sampler})")
+    std = np.round(np.sqrt(np.diag(ctx.cov)), 2).tolist()
+    log(f"  (b) stand-off ({describe_standoff(ctx.standoff)}) and sampler in {ctx.setup_s:.1f} s; command mean "
+        f"{np.round(ctx.mean, 2).tolist()} rad/s, std {std} ({ctx.sampler})")
     qdot = commands(ctx, n_dataset, seed)
     engines = [run_mujoco(ctx, qdot, n_perturb, seed, log)]
     if pybullet_ok:
@@ -402,7 +414,7 @@ def run_all(cfg: Config, n_dataset: int, n_perturb: int, seed: int, pybullet_ok:
     results = {e["engine"] + ("" if e["engine"] == "mujoco" else f"@{e['timestep']:g}"): e.pop("_result")
                for e in engines}
     return {"sampler": ctx.sampler, "mean": ctx.mean.tolist(), "cov": ctx.cov.tolist(),
-            "standoff_source": ctx.standoff.source, "v0": ctx.standoff.v0.tolist(), "n_dataset": n_dataset,
+            "standoff": describe_standoff(ctx.standoff), "v0": ctx.standoff.v0.tolist(), "n_dataset": n_dataset,
             "n_perturb": n_perturb, "perturbation_rad": PERTURBATION, "engines": engines, "mjx": mjx,
             "seconds": time.perf_counter() - t0, "_results": results, "_qdot": qdot}
 
