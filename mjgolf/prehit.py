@@ -889,6 +889,7 @@ def plan_prehit(
     backswing_distance: float = DEFAULT_BACKSWING,
     q_start: np.ndarray | None = None,
     p_ball: np.ndarray | None = None,
+    q_goal: np.ndarray | None = None,
 ) -> PreHitResult:
     """Plan the pre-hit: goal IK, stand-off, collision-free minimum-time trajectory from `q_start`.
 
@@ -898,6 +899,10 @@ def plan_prehit(
         backswing_distance: s (m) of `backswing`: joint 7 turns back by s / 0.1 m rad from the goal.
         q_start: start configuration (nq,), default the ``home`` keyframe.
         p_ball: ball centre (world), default `mjgolf.scene.ball_start`.
+        q_goal: a known goal configuration (nq,) whose face already meets the ball with its normal
+            along `v0` (e.g. a yaw-rotated copy of a solved one); the IK is then skipped. Its roll about
+            the normal is free (a rotated pose keeps its own y axis), so only the contact point and the
+            normal are checked.
 
     Raises:
         PreHitInfeasible: the launch direction is not served (downwards, backwards), the IK fails
@@ -921,7 +926,19 @@ def plan_prehit(
     lo7, hi7 = pm.model.jnt_range[j7] + np.array([LIMIT_MARGIN, -LIMIT_MARGIN])
     back = backswing_distance / abs(pm.kappa) + APPROACH_SWING  # rad
     j7_range = (lo7 + FOLLOW_THROUGH, hi7 - back) if pm.kappa < 0 else (lo7 + back, hi7 - FOLLOW_THROUGH)
-    ik = solve_goal(model, q_start, v0, p_ball, cfg, joint7_range=j7_range)
+    if q_goal is None:
+        ik = solve_goal(model, q_start, v0, p_ball, cfg, joint7_range=j7_range)
+    else:
+        conf = mink.Configuration(model, np.asarray(q_goal, float))
+        T_face = conf.get_transform_frame_to_world(FACE_SITE, "site").as_matrix()
+        n = v0 / np.linalg.norm(v0)
+        pe = float(np.linalg.norm(T_face[:3, 3] - contact_point(p_ball, v0, cfg.ball.radius)))
+        re = float(np.arccos(np.clip(T_face[:3, 2] @ n, -1.0, 1.0)))
+        if pe > 10 * POS_TOL or re > 10 * ROT_TOL:
+            raise PreHitInfeasible(
+                f"the given goal pose is {pe * 1e3:.2f} mm / {np.degrees(re):.3f} deg off the target"
+            )
+        ik = IKResult(np.asarray(q_goal, float).copy(), pe, re, 0, 0.0)
     t_ik = time.perf_counter() - t0
 
     t1 = time.perf_counter()
