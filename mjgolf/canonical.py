@@ -34,6 +34,7 @@ from mjgolf.errors import DatasetError
 
 DEGREE = 3
 OUTLIER_SIGMAS = 5.0
+OUTLIER_FLOOR = 1e-3  # m/s, residuals below this are never outliers (well under the noise floor)
 
 
 def Rz(psi: float) -> np.ndarray:
@@ -83,7 +84,7 @@ class ForwardModel:
             coef, *_ = np.linalg.lstsq(x[keep], y[keep], rcond=None)
             res = np.where(np.isfinite(y), y - x @ coef, np.inf)
             sigma = np.sqrt(np.mean(res[keep] ** 2, axis=0))
-            new = keep & (np.abs(res[:, :3]) <= OUTLIER_SIGMAS * sigma[:3]).all(axis=1)
+            new = keep & (np.abs(res[:, :3]) <= np.maximum(OUTLIER_SIGMAS * sigma[:3], OUTLIER_FLOOR)).all(axis=1)
             if (new == keep).all():
                 break
             keep = new

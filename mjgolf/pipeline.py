@@ -43,8 +43,6 @@ from mjgolf.scene import ball_start
 from mjgolf.trial import Launch, TrialContext, register_method
 
 SYSID_FILES = {"ransac": "ransac.json", "mlp": "mlp.npz"}
-BAD_STRIKE_SPEED = 0.7  # a launch slower than this fraction of |v0| is the paper's "bad strike"
-FAILURE_CLASSES = ("success", "bad_strike", "inaccurate_launch", "infeasible", "unstable", "timeout")
 
 
 @contextlib.contextmanager
@@ -223,26 +221,6 @@ def robot_trial(ctx: TrialContext, plan_fn) -> Launch:
         **plan.extra,
     }
     return Launch(info=info)
-
-
-def failure_class(record: dict[str, Any]) -> str:
-    """The paper's two failure scenarios beside the judge's terminal classes.
-
-    ``bad_strike``: the club did not strike the ball as expected (no clean contact, or a launch
-    slower than `BAD_STRIKE_SPEED` |v0|); ``inaccurate_launch``: a reasonable launch that missed.
-    """
-    result = record.get("result")
-    if result == "success":
-        return "success"
-    if result in ("infeasible", "unstable", "timeout"):
-        return str(result)
-    outcome = record.get("strike_outcome")
-    if outcome is not None:
-        v0 = np.asarray(record.get("v0") or [np.nan] * 3, float)
-        vl = np.asarray(record.get("v_launch") or [np.nan] * 3, float)
-        if outcome != "ok" or not np.linalg.norm(vl) >= BAD_STRIKE_SPEED * np.linalg.norm(v0):
-            return "bad_strike"
-    return "inaccurate_launch"
 
 
 def _method(plan_fn, name: str, doc: str):

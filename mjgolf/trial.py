@@ -27,8 +27,9 @@ from __future__ import annotations
 import functools
 import importlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -40,6 +41,7 @@ from mjgolf.judge import TIME_LIMIT, judge
 from mjgolf.scene import Scene, ball_start, build_scene
 from mjgolf.shoot import Shooter
 from mjgolf.terrain import check_hole
+from mjgolf.video import NullRecorder, Recorder, VideoRecorder
 
 __all__ = [
     "INFEASIBLE",
@@ -72,6 +74,8 @@ class TrialContext:
     seed: int
     rng: np.random.Generator
     timings: dict[str, float] = field(default_factory=dict)  # stage -> host seconds; methods add theirs
+    # call ``recorder.capture(data)`` after every step of your own simulation loops (videos, viewer)
+    recorder: Recorder = field(default_factory=NullRecorder)
 
     @property
     def shooter(self) -> Shooter:
@@ -172,7 +176,8 @@ def oracle(ctx: TrialContext) -> Launch:
 
 
 def run_trial(method: str, hole_xy: tuple[float, float], cfg: Config, index: int, seed: int,
-              time_limit: float = TIME_LIMIT) -> dict[str, Any]:
+              time_limit: float = TIME_LIMIT, video_path: str | Path | None = None,
+              video_options: Mapping[str, Any] | None = None, recorder: Recorder | None = None) -> dict[str, Any]:
     """Run one trial of `method` on the hole at `hole_xy`; return its JSON-serialisable record.
 
     Record fields: ``index, method, seed, hole [x, y, z], result, success, v0, shot, landing,
@@ -180,6 +185,11 @@ def run_trial(method: str, hole_xy: tuple[float, float], cfg: Config, index: int
     ``timings`` (host seconds per stage: ``build``, the method's own, ``simulate``, ``total``).
     A method that raises `ShootingInfeasible` or `PreHitInfeasible` gives result ``infeasible``,
     `SimulationError` gives ``unstable``; other errors propagate.
+
+    `video_path`: write an MP4 of the trial there (`mjgolf.video.VideoRecorder` with `video_options`,
+    e.g. ``{"width": 64, "height": 48, "fps": 10}``) and add ``video`` (the path) to the record.
+    `recorder`: any other recorder (``capture(data)`` each step, ``close(data)`` at the end), e.g. a
+    viewer. Recording happens inside the timed stages, so it inflates their timings.
     """
     fn = get_method(method)
     t_start = time.perf_counter()
@@ -189,7 +199,22 @@ def run_trial(method: str, hole_xy: tuple[float, float], cfg: Config, index: int
     scene.reset(data)
     data.ctrl[:] = scene.model.key("home").ctrl
     ctx = TrialContext(cfg, scene, data, int(index), int(seed), np.random.default_rng(int(seed)))
+    if video_path is not None and recorder is not None:
+        raise ValueError("run_trial takes video_path or recorder, not both")
+    if video_path is not None:
+        recorder = VideoRecorder(scene.model, video_path, spec=scene.spec, **dict(video_options or {}))
+    if recorder is not None:
+        ctx.recorder = recorder
     ctx.timings["build"] = time.perf_counter() - t_start
+    try:
+        return _run_trial(fn, method, ctx, time_limit, t_start, video_path)
+    finally:
+        ctx.recorder.close(data)
+
+
+def _run_trial(fn: TrialMethod, method: str, ctx: TrialContext, time_limit: float, t_start: float,
+               video_path: str | Path | None) -> dict[str, Any]:
+    cfg, scene, data, index, seed = ctx.cfg, ctx.scene, ctx.data, ctx.index, ctx.seed
     hole_pos = np.asarray(scene.hole_pos, float)
     record: dict[str, Any] = {
         "index": int(index),
@@ -206,6 +231,10 @@ def run_trial(method: str, hole_xy: tuple[float, float], cfg: Config, index: int
         "judge": None,
         "error": None,
     }
+    if video_path is not None:
+        record["video"] = str(video_path)
+    rec = ctx.recorder
+    rec.capture(data)  # the start: robot at home, ball on the tee
     try:
         launch = fn(ctx)
     except (ShootingInfeasible, PreHitInfeasible, SimulationError) as exc:
@@ -215,12 +244,46 @@ def run_trial(method: str, hole_xy: tuple[float, float], cfg: Config, index: int
         record.update(launch.info)
         tee = ball_start(cfg)[:2]
         direction = launch.launch_dir_xy if launch.launch_dir_xy is not None else hole_pos[:2] - tee
+        control = launch.control
+        if not isinstance(rec, NullRecorder):
+
+            def control(model: mujoco.MjModel, data: mujoco.MjData, inner: Any = launch.control) -> None:
+                if inner is not None:
+                    inner(model, data)
+                rec.capture(data)
+
         res = judge(scene.model, data, hole_pos, cfg, np.asarray(direction, float), time_limit=time_limit,
-                    control=launch.control)
+                    control=control)
         ctx.timings["simulate"] = res.wall_time
         jd = res.to_dict()
         record.update(result=jd["result"], success=res.success, landing=jd["landing"],
                       miss_distance=jd["miss_distance"], final_pos=jd["final_pos"], judge=jd)
+    record["failure_class"] = failure_class(record)
     ctx.timings["total"] = time.perf_counter() - t_start
     record["timings"] = {k: float(v) for k, v in ctx.timings.items()}
     return record
+
+
+BAD_STRIKE_SPEED = 0.7  # a launch slower than this fraction of |v0| is the paper's "bad strike"
+FAILURE_CLASSES = ("success", "bad_strike", "inaccurate_launch", "infeasible", "unstable", "timeout")
+
+
+def failure_class(record: dict[str, Any]) -> str:
+    """The paper's two failure scenarios (Sec. V) beside the judge's terminal classes.
+
+    ``bad_strike``: the club did not strike the ball as expected (no clean contact, or a launch
+    slower than `BAD_STRIKE_SPEED` |v0|); ``inaccurate_launch``: a reasonable launch that missed
+    (also every miss of the oracle, which has no strike).
+    """
+    result = record.get("result")
+    if result == "success":
+        return "success"
+    if result in ("infeasible", "unstable", "timeout"):
+        return str(result)
+    outcome = record.get("strike_outcome")
+    if outcome is not None:
+        v0 = np.asarray(record.get("v0") or [np.nan] * 3, float)
+        vl = np.asarray(record.get("v_launch") or [np.nan] * 3, float)
+        if outcome != "ok" or not np.linalg.norm(vl) >= BAD_STRIKE_SPEED * np.linalg.norm(v0):
+            return "bad_strike"
+    return "inaccurate_launch"

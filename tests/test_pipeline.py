@@ -1,0 +1,67 @@
+"""The whole system on a few holes, with a small strike dataset collected into a temporary cache."""
+
+import numpy as np
+import pytest
+
+from mjgolf.config import get_preset
+from mjgolf.holes import sample_holes
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    import os
+
+    from mjgolf import collect
+
+    root = tmp_path_factory.mktemp("cache")
+    old = os.environ.get("MJGOLF_CACHE")
+    os.environ["MJGOLF_CACHE"] = str(root)
+    cfg = get_preset("paper")
+    collect.collect(cfg, n=2500, seed=3, backend="cpu", noise=False, log=lambda s: None)
+    yield cfg
+    if old is None:
+        os.environ.pop("MJGOLF_CACHE")
+    else:
+        os.environ["MJGOLF_CACHE"] = old
+
+
+def test_best_method_holes_the_ball_with_an_accurate_launch(cache):
+    from mjgolf.trial import run_trial
+
+    cfg = cache
+    holes = sample_holes(cfg, 4, 11)
+    records = [run_trial("best", tuple(h), cfg, i, 11) for i, h in enumerate(holes)]
+    for r in records:
+        assert r["error"] is None
+        assert r["strike_outcome"] == "ok"
+        assert r["launch_err"] < 0.15  # m/s
+        assert r["prehit_pos_err_m"] < 1e-3 and r["prehit_rot_err_deg"] < 0.5
+        assert r["ball_disturbance_m"] < 5e-4
+        assert {"shoot_sysid", "prehit_plan", "prehit_execute", "strike", "simulate"} <= set(r["timings"])
+    assert sum(r["result"] == "success" for r in records) >= 3
+
+
+def test_paper_method_records_the_strike(cache):
+    from mjgolf.trial import run_trial
+
+    r = run_trial("ransac", (8.0, 0.0), cache, 0, 0)
+    assert r["error"] is None
+    assert len(r["qdot_pred"]) == 2 and len(r["v_launch"]) == 3
+    assert r["strike_outcome"] in ("ok", "no_contact", "double_hit")
+    np.testing.assert_allclose(r["launch_err"], np.linalg.norm(np.subtract(r["v_launch"], r["v0"])))
+
+
+def test_failure_classes():
+    from mjgolf.trial import failure_class
+
+    v0 = [3.6, 0.0, 12.5]
+    assert failure_class({"result": "success"}) == "success"
+    assert failure_class({"result": "infeasible"}) == "infeasible"
+    assert failure_class({"result": "short", "strike_outcome": "no_contact", "v0": v0, "v_launch": [0, 0, 0]}) == (
+        "bad_strike"
+    )
+    slow = {"result": "short", "strike_outcome": "ok", "v0": v0, "v_launch": [1.0, 0.0, 3.5]}
+    assert failure_class(slow) == "bad_strike"
+    near = {"result": "long", "strike_outcome": "ok", "v0": v0, "v_launch": [3.7, 0.0, 12.6]}
+    assert failure_class(near) == "inaccurate_launch"
+    assert failure_class({"result": "short"}) == "inaccurate_launch"  # the oracle's misses
