@@ -40,9 +40,11 @@ from mjgolf.config import Config
 from mjgolf.dataset import OUTCOMES, StrikeDataset
 from mjgolf.prehit import execute_prehit, plan_prehit
 from mjgolf.scene import ball_start
+from mjgolf.sysid import split_holdout
 from mjgolf.trial import Launch, TrialContext, register_method
 
 SYSID_FILES = {"ransac": "ransac.json", "mlp": "mlp.npz"}
+HOLDOUT = 0.2  # fraction of the ok strikes held out for accuracy reports (as in mjgolf.sysid.fit_models)
 
 
 @contextlib.contextmanager
@@ -172,7 +174,11 @@ def forward_model(cfg: Config) -> canonical.ForwardModel:
     ds_file = folder / "strikes.npz"
     if path.exists() and path.stat().st_mtime >= ds_file.stat().st_mtime:
         return canonical.ForwardModel.load(path)
-    fm = canonical.ForwardModel.from_dataset(StrikeDataset.load(folder))
+    ds = StrikeDataset.load(folder)
+    fit_idx, _ = split_holdout(ds, HOLDOUT, int(ds.meta.get("seed", 0)))
+    mask = np.zeros(len(ds), bool)
+    mask[fit_idx] = True
+    fm = canonical.ForwardModel.from_dataset(ds, mask)  # the same strikes as the inverse models
     fm.save(path)
     return fm
 
