@@ -64,10 +64,23 @@ def sysid_folder(cfg: Config) -> Path:
 
     folder = collect.cache_dir(cfg)
     with _locked(folder.parent / f".{folder.name}.lock"):
-        if not all((folder / f).exists() for f in SYSID_FILES.values()):
-            print(f"mjgolf: no sysid models in {folder}; running mjgolf.collect first", file=sys.stderr)
+        missing = [f for f in (*SYSID_FILES.values(), "strikes.npz", "meta.json") if not (folder / f).exists()]
+        stale = not missing and _fingerprint(folder) != strike.code_fingerprint()
+        if missing or stale:
+            why = "the strike code changed since" if stale else "no sysid models in"
+            print(f"mjgolf: {why} {folder}; running mjgolf.collect first", file=sys.stderr)
             collect.collect(cfg, out=folder, log=lambda s: print(s, file=sys.stderr))
+            (folder / "forward.json").unlink(missing_ok=True)
     return folder
+
+
+def _fingerprint(folder: Path) -> str | None:
+    import json
+
+    try:
+        return json.loads((folder / "meta.json").read_text()).get("code_fingerprint")
+    except (OSError, ValueError):
+        return None
 
 
 @functools.lru_cache(maxsize=8)
