@@ -14,8 +14,12 @@ their physics arithmetic.
   is sharded over all ``jax.devices()`` (a 1-D mesh, axis ``batch``) and padded to the batch size
   (a multiple of the device count), so each chunk reuses one compiled program on 1 or 8 GPUs.
   Chunks are dispatched one ahead of the host, which only samples and converts results.
-  Default precision float64 (``jax.enable_x64`` inside the backend only); see
-  ``experiments/mjx_agreement.py`` for the float32 comparison.
+  Default precision float32 with full-precision matrix products (``jax.default_matmul_precision
+  ("highest")``: on GPUs float32 products default to TF32, which put up to 6 cm/s into the
+  launches); ``x64=True`` runs float64. Both settings apply inside the backend only.
+  ``experiments/mjx_agreement.py`` compares both with MuJoCo C. Where the ball touches the club
+  head's edge (most of the dataset's strikes), MJX's sphere-box contact normal differs from MuJoCo
+  C's by about 1e-4 rad, which leaves 1.5-2 mm/s between the launches even in float64.
 * ``auto``: MJX if JAX sees a GPU, else cpu (a machine without ``/dev/nvidia*`` does not import JAX).
 """
 
@@ -25,7 +29,7 @@ import contextlib
 import glob
 import os
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any, Protocol
 
 import mujoco
@@ -70,8 +74,12 @@ def recording_model(setup: StrikeSetup) -> mujoco.MjModel:
     obj = mujoco.mjtObj.mjOBJ_XBODY  # the body frame (mjOBJ_BODY would be its inertial frame)
     for b in geo.bodies:
         name = setup.model.body(int(b)).name
-        for t in (mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtSensor.mjSENS_FRAMEXAXIS,
-                  mujoco.mjtSensor.mjSENS_FRAMEYAXIS, mujoco.mjtSensor.mjSENS_FRAMEZAXIS):
+        for t in (
+            mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            mujoco.mjtSensor.mjSENS_FRAMEXAXIS,
+            mujoco.mjtSensor.mjSENS_FRAMEYAXIS,
+            mujoco.mjtSensor.mjSENS_FRAMEZAXIS,
+        ):
             spec.add_sensor(type=t, objtype=obj, objname=name)
     ball = setup.model.body(geo.ball_body).name
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=obj, objname=ball)
@@ -111,19 +119,29 @@ class CpuBackend:
         ctrl = np.ascontiguousarray(np.broadcast_to(self.setup.controls(qdot)[:, None, :], (n, STEPS, m.nu)))
         state0 = np.ascontiguousarray(np.broadcast_to(self._state0, (n, len(self._state0))))
         sens = np.empty((n, STEPS, m.nsensordata))
-        self._pool.rollout([m] * n, self._datas, state0, ctrl, skip_checks=True, nstep=STEPS,
-                           initial_warmstart=np.zeros((n, m.nv)), state=None, sensordata=sens)
+        self._pool.rollout(
+            [m] * n,
+            self._datas,
+            state0,
+            ctrl,
+            skip_checks=True,
+            nstep=STEPS,
+            initial_warmstart=np.zeros((n, m.nv)),
+            state=None,
+            sensordata=sens,
+        )
         nb = len(self.setup.geo.bodies)
         frames = sens[..., : 12 * nb].reshape(n, STEPS, nb, 4, 3)  # position, then the x, y, z axes
         rot = frames[..., 1:, :].swapaxes(-1, -2)  # axes as columns: MuJoCo's xmat
-        p_ball, v_ball = sens[..., 12 * nb: 12 * nb + 3], sens[..., 12 * nb + 3: 12 * nb + 6]
+        p_ball, v_ball = sens[..., 12 * nb : 12 * nb + 3], sens[..., 12 * nb + 3 : 12 * nb + 6]
         d_head, d_other = strike.snapshot_distances(np, self.setup.geo, p_ball, frames[..., 0, :], rot)
         return strike.classify(np, d_head, d_other, p_ball, v_ball)
 
     def run(self, qdot: np.ndarray) -> StrikeResult:
         qdot = _check_qdot(qdot)
-        parts = [strike.finish(self.raw(qdot[i:i + self.batch]), self.setup.cfg)
-                 for i in range(0, len(qdot), self.batch)]
+        parts = [
+            strike.finish(self.raw(qdot[i : i + self.batch]), self.setup.cfg) for i in range(0, len(qdot), self.batch)
+        ]
         return StrikeResult.concat(parts)
 
     def run_chunks(self, chunks: Iterable[np.ndarray]) -> Iterator[StrikeResult]:
@@ -151,13 +169,16 @@ class MjxBackend:
 
     name = "mjx"
 
-    def __init__(self, setup: StrikeSetup, batch: int | None = None, x64: bool = True) -> None:
+    def __init__(
+        self, setup: StrikeSetup, batch: int | None = None, x64: bool = False, devices: Sequence[Any] | None = None
+    ) -> None:
         import jax
 
         self.setup = setup
         self.x64 = bool(x64)
         self._jax = jax
-        devices = jax.devices()
+        devices = list(devices or jax.devices())
+        self.devices = devices
         self.n_devices = len(devices)
         platform = devices[0].platform
         want = int(batch or DEFAULT_BATCH["mjx-gpu" if platform == "gpu" else "mjx-cpu"])
@@ -166,10 +187,14 @@ class MjxBackend:
         self.device = f"MJX on {self.n_devices} x {platform} ({', '.join(kinds)}), {'float64' if x64 else 'float32'}"
         self.compile_time = float("nan")
         with self._precision():
-            self._fn, self._sharding = self._build()
+            self._fn, self.sharding = self._build()
 
-    def _precision(self) -> contextlib.AbstractContextManager[Any]:
-        return self._jax.enable_x64(self.x64)
+    def _precision(self) -> contextlib.ExitStack:
+        """float64 if `x64`; full-precision matmuls (GPUs default to TF32 for float32, ~1e-3 relative)."""
+        stack = contextlib.ExitStack()
+        stack.enter_context(self._jax.enable_x64(self.x64))
+        stack.enter_context(self._jax.default_matmul_precision("highest"))
+        return stack
 
     def _build(self) -> tuple[Any, Any]:
         import jax
@@ -179,8 +204,8 @@ class MjxBackend:
 
         s = self.setup
         geo = s.geo
-        mx = mjx.put_model(s.model)
-        d0 = mjx.put_data(s.model, s.data0())
+        mx = mjx.put_model(s.model, device=self.devices[0])
+        d0 = mjx.put_data(s.model, s.data0(), device=self.devices[0])
         a7, a6 = s.act
         bodies = jnp.asarray(geo.bodies)
         bb, dof = geo.ball_body, geo.ball_dof
@@ -189,7 +214,7 @@ class MjxBackend:
             d = d0.replace(ctrl=d0.ctrl.at[a7].set(qdot[0]).at[a6].set(qdot[1]))
 
             def body(d: Any, _: Any) -> tuple[Any, tuple[Any, ...]]:
-                v = d.qvel[dof:dof + 3]  # snapshot k: the velocity step k starts from
+                v = d.qvel[dof : dof + 3]  # snapshot k: the velocity step k starts from
                 # Its kinematics (xpos, xmat) are those of snapshot k. With x64 some integer fields come out
                 # int64 after put_data's int32: keep the carry's dtypes.
                 d = jax.tree.map(lambda new, old: new.astype(old.dtype), mjx.step(mx, d), d)
@@ -200,7 +225,7 @@ class MjxBackend:
             _, (dh, do, p, v) = jax.lax.scan(body, d, None, length=STEPS)
             return strike.classify(jnp, dh, do, p, v)
 
-        mesh = Mesh(np.array(jax.devices()), ("batch",))
+        mesh = Mesh(np.array(self.devices), ("batch",))
         sharding = NamedSharding(mesh, PartitionSpec("batch"))
         return jax.jit(jax.vmap(one), in_shardings=sharding, out_shardings=sharding), sharding
 
@@ -213,7 +238,7 @@ class MjxBackend:
         pad[:n] = qdot
         pad[n:] = qdot[-1] if n else 0.0
         with self._precision():
-            x = self._jax.device_put(pad, self._sharding)
+            x = self._jax.device_put(pad, self.sharding)
             if np.isnan(self.compile_time):
                 t0 = time.perf_counter()
                 self._fn = self._fn.lower(x).compile()
@@ -238,21 +263,29 @@ class MjxBackend:
 
     def run(self, qdot: np.ndarray) -> StrikeResult:
         qdot = _check_qdot(qdot)
-        chunks = [qdot[i:i + self.batch] for i in range(0, len(qdot), self.batch)]
+        chunks = [qdot[i : i + self.batch] for i in range(0, len(qdot), self.batch)]
         return StrikeResult.concat(list(self.run_chunks(chunks)))
 
 
-def make_backend(name: str, setup: StrikeSetup, batch: int | None = None, **kwargs: Any) -> Backend:
-    """``cpu``, ``mjx`` or ``auto`` (MJX if a GPU is present, else cpu)."""
+def resolve_backend(name: str) -> str:
+    """``cpu`` or ``mjx`` for a backend name (``auto``: MJX if JAX sees a GPU, else cpu)."""
     if name not in BACKENDS:
         raise ConfigError(f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)}")
+    if name == "auto":
+        return "mjx" if gpu_available() else "cpu"
+    return name
+
+
+def make_backend(
+    name: str, setup: StrikeSetup, batch: int | None = None, x64: bool = False, nthread: int | None = None
+) -> Backend:
+    """``cpu``, ``mjx`` or ``auto`` (MJX if a GPU is present, else cpu). `x64` applies to MJX, `nthread` to cpu."""
+    name = resolve_backend(name)
     if batch is not None and batch < 1:
         raise ConfigError(f"batch must be >= 1, got {batch}")
-    if name == "auto":
-        name = "mjx" if gpu_available() else "cpu"
     if name == "mjx":
         try:
-            return MjxBackend(setup, batch, **kwargs)
+            return MjxBackend(setup, batch, x64=x64)
         except ImportError as exc:
             raise ConfigError(f"backend mjx needs jax and mujoco-mjx: {exc}") from exc
-    return CpuBackend(setup, batch=batch, **kwargs)
+    return CpuBackend(setup, nthread=nthread, batch=batch)

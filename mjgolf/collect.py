@@ -32,9 +32,10 @@ the hole; here they follow from the court (`design_sampler`):
 
 With the pre-hit pose fixed for the court-centre launch, the two strike joints (both turning the
 face about axes that are horizontal there) control the launch speed and elevation but hardly its
-azimuth: every clean launch has :math:`v_y \approx -0.07` m/s, while holes 1.5 m off the court's
-axis need :math:`|v_y| \approx 0.7` m/s. The Gauss-Newton solution therefore matches
-:math:`v_x, v_z` and leaves the lateral part as the residual ``court_err`` (recorded in
+azimuth: the grid's best launches have :math:`v_y` between -0.06 and -0.01 m/s, while holes
+1.5 m off the court's axis need :math:`|v_y| \approx 0.7` m/s. The Gauss-Newton solution
+therefore matches :math:`v_x, v_z` (to 0.01 m/s for most holes, 0.24 m/s at worst, where the
+response's kinks stall it) and leaves the lateral part as the residual ``court_err`` (recorded in
 ``meta.json``); lateral holes need their own pre-hit pose. The design always uses the MuJoCo C
 backend, so the distribution does not depend on ``--backend``.
 """
@@ -110,12 +111,14 @@ def court_launches(cfg: Config, hole_z: float, grid: int = GRID) -> np.ndarray:
     (cx, cy), h = cfg.court.center, cfg.court.half_size
     u = np.linspace(-1.0, 1.0, grid)
     shooter = Shooter(cfg)
-    return np.array([shooter.solve(ball_start(cfg), np.array([cx + h * a, cy + h * b, hole_z])).v0
-                     for a in u for b in u])
+    return np.array(
+        [shooter.solve(ball_start(cfg), np.array([cx + h * a, cy + h * b, hole_z])).v0 for a in u for b in u]
+    )
 
 
-def _solve_commands(run: Callable[[np.ndarray], StrikeResult], targets: np.ndarray, q_init: np.ndarray,
-                    iterations: int = GN_ITERATIONS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _solve_commands(
+    run: Callable[[np.ndarray], StrikeResult], targets: np.ndarray, q_init: np.ndarray, iterations: int = GN_ITERATIONS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""Damped Gauss-Newton for :math:`\min_q |v(q) - v_{0,i}|` per target, all targets in one batch.
 
     Each iteration strikes every current command and its two forward-difference neighbours
@@ -140,22 +143,25 @@ def _solve_commands(run: Callable[[np.ndarray], StrikeResult], targets: np.ndarr
     return q, res.v_ball, res.outcome == OK
 
 
-def design_sampler(setup: StrikeSetup, standoff: strike.Standoff, run: Callable[[np.ndarray], StrikeResult],
-                   grid: int = GRID) -> SamplerDesign:
+def design_sampler(
+    setup: StrikeSetup, standoff: strike.Standoff, run: Callable[[np.ndarray], StrikeResult], grid: int = GRID
+) -> SamplerDesign:
     """Mean and covariance of the command Gaussian so that the launches cover the court."""
     v0s = court_launches(setup.cfg, float(standoff.hole_pos[2]), grid)
     q_init = np.array([strike.nominal_command(setup, v) for v in v0s])
     q, v, ok = _solve_commands(run, v0s, q_init)
     if ok.sum() < 3:
-        raise PreHitInfeasible(f"only {int(ok.sum())} of {len(q)} court-grid commands hit the ball cleanly; "
-                               "cannot design the sampler")
+        raise PreHitInfeasible(
+            f"only {int(ok.sum())} of {len(q)} court-grid commands hit the ball cleanly; cannot design the sampler"
+        )
     err = np.where(ok, np.linalg.norm(v - v0s, axis=1), np.nan)
     cov = INFLATE * np.cov(q[ok].T) + COV_FLOOR * np.eye(2)
     return SamplerDesign(q[ok].mean(axis=0), cov, q_init, v0s, q, v, err)
 
 
-def load_or_design(setup: StrikeSetup, standoff: strike.Standoff, run: Callable[[np.ndarray], StrikeResult],
-                   cache_file: Path | None) -> SamplerDesign:
+def load_or_design(
+    setup: StrikeSetup, standoff: strike.Standoff, run: Callable[[np.ndarray], StrikeResult], cache_file: Path | None
+) -> SamplerDesign:
     """`design_sampler`, cached in `cache_file` (keyed by the config and the code fingerprint)."""
     key = f"{setup.cfg.key()}-{strike.code_fingerprint()}-{strike.file_hash(__file__)}"
     if cache_file is not None and cache_file.exists():
@@ -195,13 +201,22 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
-def collect(cfg: Config, n: int = 8192, seed: int = 0, backend: str = "auto", out: Path | None = None,
-            batch: int | None = None, fit: bool = True, x64: bool = False, noise: bool = True,
-            log: Callable[[str], None] = print) -> CollectResult:
+def collect(
+    cfg: Config,
+    n: int = 8192,
+    seed: int = 0,
+    backend: str = "auto",
+    out: Path | None = None,
+    batch: int | None = None,
+    fit: bool = True,
+    x64: bool = False,
+    noise: bool = True,
+    log: Callable[[str], None] = print,
+) -> CollectResult:
     """Sample `n` commands, strike, save the dataset (and fit the sysid models); see the module docstring."""
     from tqdm import tqdm
 
-    from mjgolf.backends import CpuBackend, make_backend
+    from mjgolf.backends import CpuBackend, make_backend, resolve_backend
 
     t_start = time.perf_counter()
     if n < 1:
@@ -212,16 +227,16 @@ def collect(cfg: Config, n: int = 8192, seed: int = 0, backend: str = "auto", ou
     out = Path(out) if out is not None else cache
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out} exists and is not a folder")
+    backend = resolve_backend(backend)
     standoff = strike.nominal_standoff(cfg, cache / "standoff.json")
     setup = strike.make_setup(cfg, standoff.q)
     cpu = CpuBackend(setup, batch=batch if backend == "cpu" else None)
     design = load_or_design(setup, standoff, cpu.run, cache / "sampler.json")
-    kwargs = {"x64": x64} if backend != "cpu" else {}
-    be = cpu if backend == "cpu" else make_backend(backend, setup, batch, **kwargs)
+    be = cpu if backend == "cpu" else make_backend(backend, setup, batch, x64=x64)
     t_setup = time.perf_counter() - t_start
 
     qdot = np.random.default_rng(seed).multivariate_normal(design.mean, design.cov, size=n)
-    chunks = [qdot[i:i + be.batch] for i in range(0, n, be.batch)]
+    chunks = [qdot[i : i + be.batch] for i in range(0, n, be.batch)]
     parts: list[StrikeResult] = []
     t0 = time.perf_counter()
     with tqdm(total=n, unit="strike", desc=f"{PROG} ({be.name})", disable=None) as bar:
@@ -233,31 +248,59 @@ def collect(cfg: Config, n: int = 8192, seed: int = 0, backend: str = "auto", ou
     res = StrikeResult.concat(parts)
     rate = n / max(t_run - compile_time, 1e-9)
 
+    t0 = time.perf_counter()
     nf = strike.noise_floor(be.run, design.mean, design.cov) if noise else None
+    t_noise = time.perf_counter() - t0
     counts = {name: int(np.sum(res.outcome == i)) for i, name in enumerate(OUTCOMES)}
     meta: dict[str, Any] = {
-        "n": n, "seed": seed, "backend": be.name, "device": be.device, "batch": be.batch,
-        "versions": _versions(), "config": cfg.to_dict(), "config_key": cfg.key(), "preset": cfg.name,
+        "n": n,
+        "seed": seed,
+        "backend": be.name,
+        "device": be.device,
+        "batch": be.batch,
+        "versions": _versions(),
+        "config": cfg.to_dict(),
+        "config_key": cfg.key(),
+        "preset": cfg.name,
         "code_fingerprint": strike.code_fingerprint(),
-        "q_standoff": standoff.q.tolist(), "q_goal": standoff.q_goal.tolist(), "standoff_source": standoff.source,
-        "v0_center": standoff.v0.tolist(), "hole_center": standoff.hole_pos.tolist(),
-        "strike": {"steps": strike.STEPS, "read_steps": strike.READ_STEPS, "timestep": cfg.sim.timestep,
-                   "kv": list(strike.KV), "qdot_limit": strike.QDOT_LIMIT, "settle_steps": strike.SETTLE_STEPS,
-                   "backswing": strike.BACKSWING, "joints": list(strike.STRIKE_JOINTS)},
+        "q_standoff": standoff.q.tolist(),
+        "q_goal": standoff.q_goal.tolist(),
+        "v0_center": standoff.v0.tolist(),
+        "hole_center": standoff.hole_pos.tolist(),
+        "strike": {
+            "steps": strike.STEPS,
+            "read_steps": strike.READ_STEPS,
+            "timestep": cfg.sim.timestep,
+            "kv": list(strike.KV),
+            "qdot_limit": strike.QDOT_LIMIT,
+            "settle_steps": strike.SETTLE_STEPS,
+            "backswing": standoff.backswing,
+            "joints": list(strike.STRIKE_JOINTS),
+        },
         "sampler": design.to_json(),
         "outcomes": counts,
-        "timing": {"setup_s": t_setup, "compile_s": compile_time, "collect_s": t_run, "strikes_per_s": rate},
+        "timing": {
+            "setup_s": t_setup,
+            "compile_s": compile_time,
+            "collect_s": t_run,
+            "strikes_per_s": rate,
+            "noise_s": t_noise,
+        },
         "noise_floor": nf._asdict() if nf else None,
     }
     extras = {"p_sep": res.p_sep, "t_sep": res.t_sep, "t_touch": res.t_touch, "clearance": res.clearance}
     ds = StrikeDataset(qdot, res.v_ball, res.outcome, meta, extras)
     ds.save(out)
-    log(f"{PROG}: {n} strikes on {be.device}: {counts['ok']} ok, {counts['no_contact']} no contact, "
+    log(
+        f"{PROG}: {n} strikes on {be.device}: {counts['ok']} ok, {counts['no_contact']} no contact, "
         f"{counts['double_hit']} double hit; {rate:.0f} strikes/s"
-        + (f" (+ {compile_time:.1f} s compile)" if be.name == "mjx" else ""))
-    log(f"{PROG}: sampler mean {np.round(design.mean, 2).tolist()} rad/s, std "
+        + (f" (+ {compile_time:.1f} s compile)" if be.name == "mjx" else "")
+    )
+    log(
+        f"{PROG}: sampler mean {np.round(design.mean, 2).tolist()} rad/s, std "
         f"{np.round(np.sqrt(np.diag(design.cov)), 2).tolist()} rad/s; court-grid launch error median "
-        f"{np.nanmedian(design.court_err):.3f} m/s")
+        f"{np.nanmedian(design.court_err):.3f} m/s"
+    )
     if nf:
         log(f"{PROG}: {nf.summary()}")
 
@@ -291,13 +334,22 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Collect the strike dataset (joint-velocity commands -> ball launches).")
     p.add_argument("--n", type=int, default=8192, help="number of strikes (default 8192)")
     p.add_argument("--seed", type=int, default=0, help="numpy seed of the commands (default 0)")
-    p.add_argument("--backend", choices=["auto", "mjx", "cpu"], default="auto",
-                   help="auto: MJX if a GPU is present, else cpu (MuJoCo C rollout)")
+    p.add_argument(
+        "--backend",
+        choices=["auto", "mjx", "cpu"],
+        default="auto",
+        help="auto: MJX if a GPU is present, else cpu (MuJoCo C rollout)",
+    )
     add_config_args(p)
-    p.add_argument("--out", type=Path, default=None,
-                   help="output folder (default $MJGOLF_CACHE/<preset>-<config key>, MJGOLF_CACHE=~/.cache/mjgolf)")
-    p.add_argument("--batch", type=int, default=None,
-                   help="strikes per chunk (default: cpu 1024, MJX 8192 on GPU, 64 on CPU)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default $MJGOLF_CACHE/<preset>-<config key>, MJGOLF_CACHE=~/.cache/mjgolf)",
+    )
+    p.add_argument(
+        "--batch", type=int, default=None, help="strikes per chunk (default: cpu 1024, MJX 8192 on GPU, 64 on CPU)"
+    )
     p.add_argument("--no-fit", action="store_true", help="do not fit the sysid models")
     p.add_argument("--x64", action="store_true", help="MJX in float64 (default float32)")
     p.add_argument("--no-noise", action="store_true", help="skip the noise-floor measurement")
@@ -307,8 +359,17 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        collect(config_from_args(args), n=args.n, seed=args.seed, backend=args.backend, out=args.out,
-                batch=args.batch, fit=not args.no_fit, x64=args.x64, noise=not args.no_noise)
+        collect(
+            config_from_args(args),
+            n=args.n,
+            seed=args.seed,
+            backend=args.backend,
+            out=args.out,
+            batch=args.batch,
+            fit=not args.no_fit,
+            x64=args.x64,
+            noise=not args.no_noise,
+        )
     except MjgolfError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

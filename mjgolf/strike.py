@@ -11,8 +11,8 @@ Strike mode (velocity servos)
 servos with a feed-forward of the joint's viscous damping b (0.5 N m s/rad),
 :math:`\tau = k_v (u - \dot q) + b u` (``gainprm[0] = kv + b``, ``biasprm = (0, 0, -kv)``), so that
 the steady state is exactly :math:`\dot q = u` (a plain servo would settle at
-:math:`k_v u / (k_v + b)`, 7 % slow for joint 7); the feed-forward does not change the feedback. MuJoCo's
-Euler integrator treats actuator damping explicitly, so per joint the velocity error shrinks by
+:math:`k_v u / (k_v + b)`, 7 % slow for joint 7); the feed-forward does not change the feedback.
+MuJoCo's Euler integrator treats actuator damping explicitly, so per joint the velocity error shrinks by
 :math:`1 - \beta` per step with :math:`\beta = h k_v / I_{\mathrm{eff}}`, where
 :math:`I_{\mathrm{eff}} = 1 / (M^{-1})_{ii}` is the inertia the joint feels with all other joints
 free. Stable for :math:`0 < \beta < 2`, without overshoot for :math:`\beta < 1`. Over random arm
@@ -21,20 +21,22 @@ poses :math:`I_{\mathrm{eff}} \in [0.0068, 0.0083]` kg m^2 for joint 7 (never be
 :math:`\beta \in [0.42, 0.51]` and :math:`[0.26, 0.53]`: time constants
 :math:`\tau = -h / \ln(1 - \beta)` of 0.7 ms and at most 1.7 ms. Joint 7 reaches 90 % of the
 command within 2 ms, joint 6 within 4 ms, and both are within 0.15 rad/s after 10 ms; the slow
-tail is the recoil of the position-held wrist (joint 5) and the coupling of the two joints. (``tests/test_strike.py`` checks the spectral radius of
-the semi-implicit Euler map with all explicit servo gains over random poses.)
+tail is the recoil of the position-held wrist (joint 5) and the coupling of the two joints.
+(``tests/test_strike.py`` checks the spectral radius of the semi-implicit Euler map with all
+explicit servo gains over random poses.)
 
 The force limits of the two servos are switched off in strike mode: the paper commands about
 -50 rad/s, twenty times the real iiwa's 2.36 rad/s, and the 40 N m of the real wrist drives would
-need about 11 ms and 0.3 rad (the whole 3 cm backswing) to reach that speed, so the face would
-meet the ball while still accelerating. The control range becomes +-`QDOT_LIMIT`.
+need about 11 ms and 0.3 rad (3 cm of face travel) to reach that speed, so the launch would depend
+on the drive's limit as much as on the command. The control range becomes +-`QDOT_LIMIT`.
 
 Timeline and launch velocity
 ----------------------------
 A strike starts from `StrikeSetup`: the robot at rest at ``q_standoff`` (the ball has settled on
-the tee for `SETTLE_STEPS` steps with the robot held there) and runs exactly `STEPS` = 50 steps
-(25 ms of 0.5 ms); at the nominal command the head meets the ball after about 6 ms and leaves it
-3 ms later. Snapshot k is the state at :math:`t_k = k h` (positions and velocities that step k
+the tee for `SETTLE_STEPS` steps with the robot held there) and runs exactly `STEPS` = 60 steps
+(30 ms of 0.5 ms). From the pre-hit stage's 7 cm backswing the head meets the ball after about
+15 ms at the dataset's mean command and leaves it about 3 ms later; see ``meta.json`` of a dataset
+for the spread. Snapshot k is the state at :math:`t_k = k h` (positions and velocities that step k
 starts from). At every snapshot the *position test* `geom_distances` computes the signed distance
 from the ball's surface to every geom the ball can collide with (exact signed distance functions
 of the club-head box, capsules, cylinders and spheres, from the body poses); the same numpy/JAX
@@ -59,8 +61,24 @@ Outcomes
 reading to fall inside the window (too slow a command). ``double_hit``: a second head contact
 phase after the separation, or the ball touched any other robot geom (shaft, hosel, arm, base) at
 any time in the window. ``ok`` otherwise. For failed strikes ``v_ball`` holds the best available
-reading (at the reading time if the ball separated, else at the end of the window) and ``p_sep``,
-``t_sep`` are NaN when there was no separation.
+reading (at the reading time if the ball separated in time, else at the end of the window) and
+``p_sep``, ``t_sep`` are NaN without such a separation.
+
+Notes on the physics
+--------------------
+The launch is not the impulse law along the face normal of the goal pose. From the 7 cm stand-off
+the head's outer half (farther from the joint-7 axis) meets the 60 mm ball first, and the face
+turns by about 0.2 rad during the 3 ms contact while the ball rolls outwards across it: at the
+impulse-law command (joint 7 alone) the contact runs from 10 to 24 mm off the face centre and the
+ball leaves about 10 % faster and 12 deg steeper than :math:`(1 + e)` x face speed along the goal
+normal. The commands whose launches match the shooter's (`mjgolf.collect`) use joint 6 to aim,
+which puts the contact on the head's outer edge (x = 30 mm).
+
+The response is smooth between steps but jumps where the contact's first (or last) step changes:
+the contact's linear damping b (calibrated for e = 0.98 in `mjgolf.contact`) gives the ball a
+kick of about :math:`b\, v_n h` = 12.9 x 6.4 x 0.0005 = 0.04 m/s in the step the contact starts,
+however shallow the penetration. b scales with 1/h in the calibration, so a smaller timestep does
+not help; a penetration-dependent impedance would. `noise_floor` measures it.
 """
 
 from __future__ import annotations
@@ -87,10 +105,9 @@ STRIKE_JOINTS = ("joint7", "joint6")  # column order of qdot: q1 (last joint), q
 STRIKE_ACTUATORS = ("actuator7", "actuator6")
 KV = (7.0, 40.0)  # N m s/rad, velocity-servo gains of (joint7, joint6); see the module docstring
 QDOT_LIMIT = 120.0  # rad/s, control range of the velocity servos in strike mode
-STEPS = 40  # simulation steps of one strike (20 ms at 0.5 ms)
+STEPS = 60  # simulation steps of one strike (30 ms at 0.5 ms)
 READ_STEPS = 4  # the launch is read this many steps (2 ms) after the separation snapshot
 SETTLE_STEPS = 200  # steps (0.1 s) the ball settles on the tee before a strike
-BACKSWING = 0.03  # m, the face starts this far behind the ball along its arc (`prehit.backswing`)
 CLEARANCE = 0.005  # m, minimum ball clearance of the non-head robot geoms at the stand-off
 _GEOM_TYPES = {
     int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
@@ -98,8 +115,17 @@ _GEOM_TYPES = {
     int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
     int(mujoco.mjtGeom.mjGEOM_BOX): "box",
 }
-_SOURCES = ("mjgolf/strike.py", "mjgolf/prehit.py", "mjgolf/frames.py", "mjgolf/scene.py", "mjgolf/contact.py",
-            "mjgolf/shoot.py", "mjgolf/flight.py", "mjcf/iiwa14.xml", "mjcf/club.xml")
+_SOURCES = (
+    "mjgolf/strike.py",
+    "mjgolf/prehit.py",
+    "mjgolf/frames.py",
+    "mjgolf/scene.py",
+    "mjgolf/contact.py",
+    "mjgolf/shoot.py",
+    "mjgolf/flight.py",
+    "mjcf/iiwa14.xml",
+    "mjcf/club.xml",
+)
 
 
 # ---------------------------------------------------------------------------------------- strike mode
@@ -112,6 +138,7 @@ class SavedActuators(NamedTuple):
     gainprm: np.ndarray  # (2, 10)
     biasprm: np.ndarray  # (2, 10)
     ctrlrange: np.ndarray  # (2, 2)
+    ctrllimited: np.ndarray  # (2,)
     forcelimited: np.ndarray  # (2,)
 
 
@@ -122,9 +149,16 @@ def strike_actuator_ids(model: mujoco.MjModel) -> tuple[int, int]:
 
 def _set_velocity_mode(model: mujoco.MjModel) -> SavedActuators:
     ids = strike_actuator_ids(model)
-    saved = SavedActuators(ids, model.actuator_gainprm[list(ids)].copy(), model.actuator_biasprm[list(ids)].copy(),
-                           model.actuator_ctrlrange[list(ids)].copy(), model.actuator_forcelimited[list(ids)].copy())
-    for a, kv in zip(ids, KV):
+    i = list(ids)
+    saved = SavedActuators(
+        ids,
+        model.actuator_gainprm[i].copy(),
+        model.actuator_biasprm[i].copy(),
+        model.actuator_ctrlrange[i].copy(),
+        model.actuator_ctrllimited[i].copy(),
+        model.actuator_forcelimited[i].copy(),
+    )
+    for a, kv in zip(ids, KV, strict=True):
         model.actuator_gainprm[a, :] = 0.0
         model.actuator_gainprm[a, 0] = kv + model.dof_damping[model.jnt_dofadr[model.actuator_trnid[a, 0]]]
         model.actuator_biasprm[a, :] = 0.0
@@ -161,8 +195,9 @@ def exit_strike_mode(model: mujoco.MjModel, data: mujoco.MjData, saved: SavedAct
     model.actuator_gainprm[ids] = saved.gainprm
     model.actuator_biasprm[ids] = saved.biasprm
     model.actuator_ctrlrange[ids] = saved.ctrlrange
+    model.actuator_ctrllimited[ids] = saved.ctrllimited
     model.actuator_forcelimited[ids] = saved.forcelimited
-    for a, (lo, hi) in zip(ids, saved.ctrlrange):
+    for a, (lo, hi) in zip(ids, saved.ctrlrange, strict=True):
         data.ctrl[a] = np.clip(data.qpos[model.jnt_qposadr[model.actuator_trnid[a, 0]]], lo, hi)
 
 
@@ -217,10 +252,19 @@ class BallGeoms:
         for i, g in enumerate(order):
             mujoco.mju_quat2Mat(rot[i].reshape(9), model.geom_quat[g])
         names = tuple(model.geom(g).name or f"{model.body(int(model.geom_bodyid[g])).name}/geom{g}" for g in order)
-        return cls(np.array(bodies), np.array([bodies.index(int(model.geom_bodyid[g])) for g in order]),
-                   model.geom_pos[order].copy(), rot, model.geom_size[order].copy(), tuple(groups),
-                   order.index(head), names, bid, int(model.jnt_dofadr[model.body_jntadr[bid]]),
-                   float(ball.size[0]))
+        return cls(
+            np.array(bodies),
+            np.array([bodies.index(int(model.geom_bodyid[g])) for g in order]),
+            model.geom_pos[order].copy(),
+            rot,
+            model.geom_size[order].copy(),
+            tuple(groups),
+            order.index(head),
+            names,
+            bid,
+            int(model.jnt_dofadr[model.body_jntadr[bid]]),
+            float(ball.size[0]),
+        )
 
 
 def _sdf(xp: Any, kind: str, p: Any, s: Any) -> Any:
@@ -298,8 +342,15 @@ def classify(xp: Any, d_head: Any, d_other: Any, p_ball: Any, v_ball: Any) -> Ra
     k_r = xp.where(readable, k_read, n_t - 1)[..., None, None]
     p_read = xp.take_along_axis(p_ball, k_r, axis=-2)[..., 0, :]
     v_read = xp.take_along_axis(v_ball, k_r, axis=-2)[..., 0, :]
-    return RawStrike(outcome.astype(xp.int8), xp.where(touched, k_touch, -1), xp.where(readable, k_sep, -1),
-                     frac, p_read, v_read, xp.min(d_other, axis=-1))
+    return RawStrike(
+        outcome.astype(xp.int8),
+        xp.where(touched, k_touch, -1),
+        xp.where(readable, k_sep, -1),
+        frac,
+        p_read,
+        v_read,
+        xp.min(d_other, axis=-1),
+    )
 
 
 class StrikeResult(NamedTuple):
@@ -314,7 +365,7 @@ class StrikeResult(NamedTuple):
 
     @classmethod
     def concat(cls, parts: list[StrikeResult]) -> StrikeResult:
-        return cls(*(np.concatenate(arrs) for arrs in zip(*parts)))
+        return cls(*(np.concatenate(arrs) for arrs in zip(*parts, strict=True)))
 
 
 def finish(raw: RawStrike, cfg: Config) -> StrikeResult:
@@ -340,7 +391,7 @@ class Standoff(NamedTuple):
     q_goal: np.ndarray  # (nq,) face touching the ball, normal along v0
     v0: np.ndarray  # (3,) m/s, court-centre launch velocity from the shooter
     hole_pos: np.ndarray  # (3,) m, court-centre hole
-    source: str  # "home", or "restart k" when the home start collided (see `nominal_standoff`)
+    backswing: float  # m, the face's travel along its normal from the stand-off to the ball
 
 
 def standoff_problems(model: mujoco.MjModel, q: np.ndarray, head_touch: bool = False) -> list[str]:
@@ -351,8 +402,11 @@ def standoff_problems(model: mujoco.MjModel, q: np.ndarray, head_touch: bool = F
     d.qpos[:] = q
     mujoco.mj_kinematics(model, d)
     dist = geom_distances(np, geo, d.xpos[geo.ball_body], d.xpos[geo.bodies], d.xmat[geo.bodies].reshape(-1, 3, 3))
-    out = [f"{geo.names[i]} {1000 * dist[i]:.1f} mm from the ball" for i in range(len(dist))
-           if i != geo.head and dist[i] < CLEARANCE]
+    out = [
+        f"{geo.names[i]} {1000 * dist[i]:.1f} mm from the ball"
+        for i in range(len(dist))
+        if i != geo.head and dist[i] < CLEARANCE
+    ]
     if not head_touch and dist[geo.head] < 0:
         out.append(f"club head {1000 * -dist[geo.head]:.1f} mm inside the ball")
     for j in range(model.njnt):
@@ -364,48 +418,27 @@ def standoff_problems(model: mujoco.MjModel, q: np.ndarray, head_touch: bool = F
     return out
 
 
-def _restart_starts(model: mujoco.MjModel, n: int) -> list[np.ndarray]:
-    """Deterministic IK starts around the home key: base shifted, arm joints perturbed (seed 0)."""
-    home = model.key("home").qpos.copy()
-    rng = np.random.default_rng(0)
-    starts = []
-    for _ in range(n):
-        q = home.copy()
-        q[:2] = rng.uniform([-1.2, -1.2], [0.3, 1.2])
-        q[2:9] = home[2:9] + rng.normal(0.0, 0.6, 7)
-        starts.append(q)
-    return starts
-
-
-def solve_standoff(cfg: Config, restarts: int = 60) -> Standoff:
-    r"""The stand-off for the court-centre launch: ``prehit.solve_goal`` from the home key, then
-    ``prehit.backswing`` by `BACKSWING`.
-
-    If that pose fails `standoff_problems` (the current IK has no collision limits and can put the
-    arm into the ball), the IK is restarted from up to `restarts` deterministic perturbations of
-    the home key and the first valid pose is used; its source is recorded.
+def solve_standoff(cfg: Config, backswing: float | None = None) -> Standoff:
+    r"""The stand-off for the court-centre launch of the shooter: ``prehit.solve_goal`` from the home
+    key, then ``prehit.backswing`` by `backswing` (default ``prehit.DEFAULT_BACKSWING``, the pre-hit
+    stage's own, so that the dataset's strikes start where the pipeline's do). Raises
+    `PreHitInfeasible` if the pose fails `standoff_problems`.
     """
-    from mjgolf.prehit import backswing, solve_goal
+    from mjgolf.prehit import DEFAULT_BACKSWING, solve_goal
+    from mjgolf.prehit import backswing as turn_back
     from mjgolf.shoot import Shooter
 
-    scene = build_strike_scene(cfg)
-    model = scene.model
+    s = DEFAULT_BACKSWING if backswing is None else float(backswing)
+    model = build_strike_scene(cfg).model
     hole_pos = build_scene(cfg).hole_pos
     p_ball = ball_start(cfg)
     v0 = Shooter(cfg).solve(p_ball, hole_pos).v0
-    first: list[str] = []
-    for i, q_start in enumerate([model.key("home").qpos.copy(), *_restart_starts(model, restarts)]):
-        try:
-            goal = solve_goal(model, q_start, v0, p_ball, cfg).q
-            q = backswing(model, goal, BACKSWING)
-        except PreHitInfeasible as exc:
-            problems = [str(exc)]
-        else:
-            problems = standoff_problems(model, goal, head_touch=True) + standoff_problems(model, q)
-            if not problems:
-                return Standoff(q, goal, v0, hole_pos, "home" if i == 0 else f"restart {i}")
-        first = first or problems
-    raise PreHitInfeasible(f"no valid stand-off pose for the court-centre launch: {'; '.join(first)}")
+    goal = solve_goal(model, model.key("home").qpos.copy(), v0, p_ball, cfg).q
+    q = turn_back(model, goal, s)
+    problems = standoff_problems(model, goal, head_touch=True) + standoff_problems(model, q)
+    if problems:
+        raise PreHitInfeasible(f"invalid stand-off for the court-centre launch: {'; '.join(problems)}")
+    return Standoff(q, goal, v0, hole_pos, s)
 
 
 def file_hash(path: str | Path) -> str:
@@ -433,16 +466,31 @@ def nominal_standoff(cfg: Config, cache_file: Path | None = None) -> Standoff:
         try:
             d = json.loads(cache_file.read_text())
             if d.get("key") == key:
-                return Standoff(np.array(d["q"]), np.array(d["q_goal"]), np.array(d["v0"]), np.array(d["hole_pos"]),
-                                d["source"])
+                return Standoff(
+                    np.array(d["q"]),
+                    np.array(d["q_goal"]),
+                    np.array(d["v0"]),
+                    np.array(d["hole_pos"]),
+                    float(d["backswing"]),
+                )
         except (json.JSONDecodeError, KeyError, TypeError, ValueError):
             pass  # unreadable cache: recompute
     st = _standoff_cached(cfg)
     if cache_file is not None:
         cache_file.parent.mkdir(parents=True, exist_ok=True)
         tmp = cache_file.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"key": key, "q": st.q.tolist(), "q_goal": st.q_goal.tolist(), "v0": st.v0.tolist(),
-                                   "hole_pos": st.hole_pos.tolist(), "source": st.source}))
+        tmp.write_text(
+            json.dumps(
+                {
+                    "key": key,
+                    "q": st.q.tolist(),
+                    "q_goal": st.q_goal.tolist(),
+                    "v0": st.v0.tolist(),
+                    "hole_pos": st.hole_pos.tolist(),
+                    "backswing": st.backswing,
+                }
+            )
+        )
         tmp.replace(cache_file)
     return st
 
@@ -506,7 +554,7 @@ def make_setup(cfg: Config, q_standoff: np.ndarray) -> StrikeSetup:
     m0 = scene.model
     q = np.asarray(q_standoff, float).copy()
     ball = m0.jnt_qposadr[m0.joint("ball").id]
-    q[ball:ball + 7] = m0.key("home").qpos[ball:ball + 7]  # ball on the tee
+    q[ball : ball + 7] = m0.key("home").qpos[ball : ball + 7]  # ball on the tee
     d = mujoco.MjData(m0)
     d.qpos[:] = q
     d.ctrl[:] = hold_ctrl(m0, q)
@@ -523,13 +571,24 @@ def make_setup(cfg: Config, q_standoff: np.ndarray) -> StrikeSetup:
     return StrikeSetup(cfg, scene, model, q, d.qpos.copy(), np.zeros(m0.nv), ctrl0, BallGeoms.from_model(model), act)
 
 
+def face_normal_rate(model: mujoco.MjModel, q: np.ndarray, joint: str = STRIKE_JOINTS[0]) -> float:
+    r""":math:`\kappa = n^\top J_{p,j}`: speed of the face centre (site ``club_face``) along its normal per
+    rad/s of `joint` at configuration q (the same as ``prehit.face_normal_rate``, without its imports)."""
+    d = mujoco.MjData(model)
+    d.qpos[:] = q
+    mujoco.mj_kinematics(model, d)
+    mujoco.mj_comPos(model, d)
+    jacp = np.zeros((3, model.nv))
+    site = model.site("club_face").id
+    mujoco.mj_jacSite(model, d, jacp, None, site)
+    return float(d.site_xmat[site].reshape(3, 3)[:, 2] @ jacp[:, model.jnt_dofadr[model.joint(joint).id]])
+
+
 def nominal_command(setup: StrikeSetup, v0: np.ndarray) -> np.ndarray:
     r"""Impulse-law guess of the command for launch speed |v0|: the face must move along its normal at
-    :math:`|v_0| / (1 + e)`, i.e. :math:`\dot q_7 = |v_0| / ((1 + e) \kappa)` with
-    :math:`\kappa = n^\top J_{p,7}` (`prehit.face_normal_rate` at the goal pose); joint 6 at rest."""
-    from mjgolf.prehit import face_normal_rate
-
-    kappa = face_normal_rate(setup.scene.model, setup.q_standoff)  # the same all along joint 7's arc
+    :math:`|v_0| / (1 + e)`, i.e. :math:`\dot q_7 = |v_0| / ((1 + e) \kappa)` (`face_normal_rate`, the
+    same all along joint 7's arc); joint 6 at rest."""
+    kappa = face_normal_rate(setup.scene.model, setup.q_standoff)
     return np.array([np.linalg.norm(v0) / ((1.0 + setup.cfg.ball.restitution) * kappa), 0.0])
 
 
@@ -554,9 +613,11 @@ class NoiseFloor(NamedTuple):
     n_strikes: int
 
     def summary(self) -> str:
-        return (f"noise floor: repeat {self.repeat_max:.2e} m/s; neighbours (delta {self.delta:g} rad/s) RMS "
-                f"{self.neighbour_rms:.2e}, max {self.neighbour_max:.2e} m/s; coarse (delta {self.coarse_delta:g} "
-                f"rad/s) RMS {self.coarse_rms:.2e}, max {self.coarse_max:.2e} m/s")
+        return (
+            f"noise floor: repeat {self.repeat_max:.2e} m/s; neighbours (delta {self.delta:g} rad/s) RMS "
+            f"{self.neighbour_rms:.2e}, max {self.neighbour_max:.2e} m/s; coarse (delta {self.coarse_delta:g} "
+            f"rad/s) RMS {self.coarse_rms:.2e}, max {self.coarse_max:.2e} m/s"
+        )
 
 
 def _line_residuals(v: np.ndarray, ok: np.ndarray, n_points: int, degree: int) -> np.ndarray:
@@ -572,9 +633,17 @@ def _line_residuals(v: np.ndarray, ok: np.ndarray, n_points: int, degree: int) -
     return np.linalg.norm(res, axis=-1).ravel()
 
 
-def noise_floor(run: Callable[[np.ndarray], StrikeResult], mean: np.ndarray, cov: np.ndarray, n_lines: int = 16,
-                n_points: int = 9, delta: float = 1e-3, coarse_delta: float = 0.05, repeats: int = 8,
-                seed: int = 0) -> NoiseFloor:
+def noise_floor(
+    run: Callable[[np.ndarray], StrikeResult],
+    mean: np.ndarray,
+    cov: np.ndarray,
+    n_lines: int = 32,
+    n_points: int = 9,
+    delta: float = 1e-3,
+    coarse_delta: float = 0.05,
+    repeats: int = 8,
+    seed: int = 0,
+) -> NoiseFloor:
     """Measure the launch noise floor of `run` (commands (N, 2) -> `StrikeResult`) around N(mean, cov).
 
     One batch: `repeats` copies of the mean command, then `n_lines` lines of `n_points` commands at
@@ -586,14 +655,24 @@ def noise_floor(run: Callable[[np.ndarray], StrikeResult], mean: np.ndarray, cov
     ang = rng.uniform(0.0, 2 * np.pi, n_lines)
     direc = np.column_stack([np.cos(ang), np.sin(ang)])
     x = np.arange(n_points) - (n_points - 1) / 2
-    lines = [(base[:, None, :] + dlt * x[None, :, None] * direc[:, None, :]).reshape(-1, 2)
-             for dlt in (delta, coarse_delta)]
+    lines = [
+        (base[:, None, :] + dlt * x[None, :, None] * direc[:, None, :]).reshape(-1, 2) for dlt in (delta, coarse_delta)
+    ]
     qdot = np.concatenate([np.tile(mean, (repeats, 1)), *lines])
     res = run(qdot)
     rep = res.v_ball[:repeats]
     nl = n_lines * n_points
-    fine = _line_residuals(res.v_ball[repeats:repeats + nl], res.outcome[repeats:repeats + nl] == OK, n_points, 1)
-    coarse = _line_residuals(res.v_ball[repeats + nl:], res.outcome[repeats + nl:] == OK, n_points, 2)
-    return NoiseFloor(float(np.max(np.linalg.norm(rep - rep[0], axis=1))), float(np.sqrt(np.mean(fine**2))),
-                      float(np.max(fine)), float(np.sqrt(np.mean(coarse**2))), float(np.max(coarse)), delta,
-                      coarse_delta, n_lines, n_points, len(qdot))
+    fine = _line_residuals(res.v_ball[repeats : repeats + nl], res.outcome[repeats : repeats + nl] == OK, n_points, 1)
+    coarse = _line_residuals(res.v_ball[repeats + nl :], res.outcome[repeats + nl :] == OK, n_points, 2)
+    return NoiseFloor(
+        float(np.max(np.linalg.norm(rep - rep[0], axis=1))),
+        float(np.sqrt(np.mean(fine**2))),
+        float(np.max(fine)),
+        float(np.sqrt(np.mean(coarse**2))),
+        float(np.max(coarse)),
+        delta,
+        coarse_delta,
+        n_lines,
+        n_points,
+        len(qdot),
+    )

@@ -13,7 +13,7 @@ import pytest
 
 from mjgolf import collect
 from mjgolf.config import get_preset
-from mjgolf.dataset import OK, OUTCOMES, StrikeDataset
+from mjgolf.dataset import OUTCOMES, StrikeDataset
 from mjgolf.errors import DatasetError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,13 +50,25 @@ def test_cli_writes_dataset_and_meta(first, cache):
     ok = ds.ok
     assert np.all(np.isfinite(ds.extras["p_sep"][ok])) and np.all(ds.extras["t_sep"][ok] > ds.extras["t_touch"][ok])
     meta = json.loads((first / "meta.json").read_text())
-    for key in ("seed", "backend", "device", "versions", "config", "config_key", "q_standoff", "sampler", "timing",
-                "noise_floor", "outcomes", "strike"):
+    for key in (
+        "seed",
+        "backend",
+        "device",
+        "versions",
+        "config",
+        "config_key",
+        "q_standoff",
+        "sampler",
+        "timing",
+        "noise_floor",
+        "outcomes",
+        "strike",
+    ):
         assert key in meta, key
     assert meta["seed"] == 3 and meta["backend"] == "cpu" and meta["versions"]["mujoco"]
     assert meta["timing"]["strikes_per_s"] > 0 and meta["timing"]["wall_s"] > 0
     assert sum(meta["outcomes"].values()) == N and set(meta["outcomes"]) == set(OUTCOMES)
-    assert meta["noise_floor"]["neighbour_max"] < 0.01
+    assert meta["noise_floor"]["repeat_max"] == 0.0 and meta["noise_floor"]["neighbour_max"] < 0.1
     assert len(meta["q_standoff"]) == 16
     # the set-up is cached per config
     folder = collect.cache_dir(get_preset("paper"))
@@ -79,8 +91,23 @@ def test_sampler_covers_the_court_launches(first):
 
 
 def test_same_seed_gives_identical_dataset(first, tmp_path, capsys):
-    rc, _, _ = _run(["--n", str(N), "--seed", "3", "--backend", "cpu", "--no-fit", "--no-noise", "--batch", "40",
-                     "--out", str(tmp_path / "b")], capsys)
+    rc, _, _ = _run(
+        [
+            "--n",
+            str(N),
+            "--seed",
+            "3",
+            "--backend",
+            "cpu",
+            "--no-fit",
+            "--no-noise",
+            "--batch",
+            "40",
+            "--out",
+            str(tmp_path / "b"),
+        ],
+        capsys,
+    )
     assert rc == 0
     a, b = StrikeDataset.load(first), StrikeDataset.load(tmp_path / "b")
     np.testing.assert_array_equal(a.qdot, b.qdot)
@@ -88,8 +115,9 @@ def test_same_seed_gives_identical_dataset(first, tmp_path, capsys):
     np.testing.assert_array_equal(a.outcome, b.outcome)
     for k in a.extras:
         np.testing.assert_array_equal(a.extras[k], b.extras[k])
-    rc, _, _ = _run(["--n", "8", "--seed", "4", "--backend", "cpu", "--no-fit", "--no-noise",
-                     "--out", str(tmp_path / "c")], capsys)
+    rc, _, _ = _run(
+        ["--n", "8", "--seed", "4", "--backend", "cpu", "--no-fit", "--no-noise", "--out", str(tmp_path / "c")], capsys
+    )
     assert rc == 0 and not np.array_equal(StrikeDataset.load(tmp_path / "c").qdot, a.qdot[:8])
 
 
@@ -118,15 +146,18 @@ def test_fit_is_called(tmp_path, capsys, monkeypatch):
     assert "fit_s" in json.loads((tmp_path / "meta.json").read_text())["timing"]
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--n", "0"], "--n must be >= 1"),
-    (["--n", "abc"], "invalid int value"),
-    (["--batch", "0"], "--batch must be >= 1"),
-    (["--backend", "gpu"], "invalid choice"),
-    (["--preset", "nope"], "unknown preset"),
-    (["--set", "ball.nope=1"], "unknown config key"),
-    (["--set", "ball.radius"], "must look like GROUP.FIELD=VALUE"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--n", "0"], "--n must be >= 1"),
+        (["--n", "abc"], "invalid int value"),
+        (["--batch", "0"], "--batch must be >= 1"),
+        (["--backend", "gpu"], "invalid choice"),
+        (["--preset", "nope"], "unknown preset"),
+        (["--set", "ball.nope=1"], "unknown config key"),
+        (["--set", "ball.radius"], "must look like GROUP.FIELD=VALUE"),
+    ],
+)
 def test_bad_arguments_exit_2_with_one_line(args, message, capsys):
     with pytest.raises(SystemExit) as exc:
         rc = collect.main([*args, "--no-fit"])
@@ -146,8 +177,14 @@ def test_out_is_a_file(tmp_path, capsys):
 
 def test_subprocess_error_has_no_traceback():
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    p = subprocess.run([sys.executable, "-m", "mjgolf.collect", "--n", "-5"], capture_output=True, text=True, env=env,
-                       cwd=ROOT, timeout=120)
+    p = subprocess.run(
+        [sys.executable, "-m", "mjgolf.collect", "--n", "-5"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=ROOT,
+        timeout=120,
+    )
     assert p.returncode == 2
     assert "Traceback" not in p.stderr and p.stderr.strip().splitlines()[-1].startswith("mjgolf.collect: error:")
     assert len([ln for ln in p.stderr.splitlines() if ln.strip()]) == 1, p.stderr
