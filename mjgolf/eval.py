@@ -10,7 +10,10 @@ A run folder holds ``config.json`` (the resolved config and the run's arguments)
 ``results.jsonl`` (one JSON record a trial, appended and flushed as each trial finishes, in
 completion order), ``summary.json`` and ``summary.md`` (rewritten after every trial). The summary is
 computed from the records sorted by (method, index) and holds no wall-clock times, so a resumed run
-gives the same ``summary.json`` as an uninterrupted one.
+gives the same ``summary.json`` as an uninterrupted one. When the run (or a ``--resume``) finishes,
+`mjgolf.report.write_report` rewrites ``summary.md`` as the full report (failure classes, launch
+errors, timings) and writes its figures (PNG). ``--video K`` renders ``video_<method>_<index>.mp4``
+of the trials with index < K (`mjgolf.video`; in the worker processes with ``--jobs`` > 1).
 
 ``--resume`` completes an existing folder without redoing finished trials. Options not given on
 the command line are taken from the folder's ``config.json``; options that are given must agree
@@ -73,6 +76,7 @@ class RunPlan:
     resume: bool
     jobs: int
     run_args: dict[str, Any]  # what config.json records besides the config
+    video: int = 0  # videos of the trials with index < video (not part of the run's identity)
 
     @property
     def keys(self) -> list[tuple[str, int]]:
@@ -93,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", default=None, metavar="DIR", help="run folder (default: runs/<UTC timestamp>)")
     ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: os.cpu_count(); 1: in-process)")
     ap.add_argument("--resume", action="store_true", help="complete the existing run folder given by --out")
+    ap.add_argument("--video", type=int, default=0, metavar="K",
+                    help="write video_<method>_<index>.mp4 of the first K trials of each method (default: 0)")
     return ap
 
 
@@ -162,7 +168,10 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
         holes_file = old.get("holes_file")
     run_args = {"preset": preset, "set": list(overrides), "methods": list(methods), "seed": seed, "n": len(holes),
                 "holes_file": holes_file}
-    plan = RunPlan(out, cfg, methods, holes, seed, bool(args.resume), int(jobs), run_args)
+    video = int(getattr(args, "video", 0) or 0)
+    if video < 0:
+        raise ConfigError(f"--video must be >= 0, got {video}")
+    plan = RunPlan(out, cfg, methods, holes, seed, bool(args.resume), int(jobs), run_args, video)
     if stored is not None:
         _check_resumable(plan, stored)
     return plan
@@ -299,14 +308,14 @@ def _write_summaries(plan: RunPlan, records: Iterable[dict[str, Any]]) -> dict[s
     return summary
 
 
-Task = tuple[str, tuple[float, float], Config, int, int]
+Task = tuple[str, tuple[float, float], Config, int, int, str | None]
 
 
 def _run_task(task: Task) -> dict[str, Any]:
     from mjgolf.trial import run_trial
 
-    method, hole, cfg, index, seed = task
-    return run_trial(method, hole, cfg, index, seed)
+    method, hole, cfg, index, seed, video_path = task
+    return run_trial(method, hole, cfg, index, seed, video_path=video_path)
 
 
 def _worker_init() -> None:
@@ -376,8 +385,8 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
         _write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
     done = _read_results(plan)
     todo = [k for k in plan.keys if k not in done]
-    tasks: list[Task] = [(m, (float(plan.holes[i, 0]), float(plan.holes[i, 1])), plan.cfg, i,
-                          trial_seed(plan.seed, i)) for m, i in todo]
+    tasks: list[Task] = [(m, (float(plan.holes[i, 0]), float(plan.holes[i, 1])), plan.cfg, i, trial_seed(plan.seed, i),
+                          str(out / f"video_{m}_{i}.mp4") if i < plan.video else None) for m, i in todo]
     records = dict(done)
     summary = _write_summaries(plan, records.values())
     bar = tqdm(total=len(plan.keys), initial=len(done), unit="trial", desc=PROG,
@@ -397,6 +406,9 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
             _execute(tasks, plan.jobs, on_record)
         finally:
             bar.close()
+    from mjgolf.report import write_report
+
+    write_report(out, records.values(), methods=plan.methods)  # summary.md with figures, replacing the short one
     return summary
 
 
@@ -413,6 +425,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         pass
     t0 = time.perf_counter()
     plan = None
+    if args.video:
+        from mjgolf.video import prefer_offscreen_gl
+
+        prefer_offscreen_gl()  # before MuJoCo is imported; worker processes inherit the choice
     try:
         plan = plan_run(args)
         summary = run(plan)
