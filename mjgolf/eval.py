@@ -51,6 +51,7 @@ from mjgolf.stats import method_summary, wilson_interval
 __all__ = ["PAPER_RESULTS", "RunPlan", "build_parser", "main", "plan_run", "run", "summarize"]
 
 PROG = "mjgolf.eval"
+DEFAULT_METHODS = ["oracle", "ransac", "mlp", "ransac+yaw", "best"]  # every method; best = forward+yaw
 LOCK_NAME = ".lock"
 # "Let the Golf Fly", Sec. IV-C: success rates on 100 trials each
 PAPER_RESULTS: dict[str, tuple[str, int, int]] = {
@@ -86,7 +87,7 @@ class RunPlan:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--method", default=None, help="comma-separated methods (default: oracle)")
+    ap.add_argument("--method", default=None, help=f"comma-separated methods (default: {','.join(DEFAULT_METHODS)})")
     src = ap.add_mutually_exclusive_group()
     src.add_argument("--n", type=int, default=None, help="number of holes sampled on the court (default: 100)")
     src.add_argument("--holes", default=None, metavar="FILE.csv", help="read the holes from a CSV file (header x,y)")
@@ -148,7 +149,7 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
     preset = pick(args.preset, "preset", "paper")
     overrides = pick(args.overrides, "set", [])
     cfg = get_preset(preset, parse_overrides(list(overrides)))
-    methods = _parse_methods(args.method if args.method is not None else ",".join(old.get("methods", ["oracle"])))
+    methods = _parse_methods(args.method if args.method is not None else ",".join(old.get("methods", DEFAULT_METHODS)))
     seed = int(pick(args.seed, "seed", 0))
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
