@@ -209,7 +209,7 @@ def test_cli_small_run(tmp_path: Path) -> None:
 def test_cli_holes_file_and_overrides(tmp_path: Path) -> None:
     (tmp_path / "h.csv").write_text("x,y\n8.0,0.0\n")
     out = tmp_path / "run"
-    proc = run_cli("--holes", str(tmp_path / "h.csv"), "--set", "terrain.bump_std=0.0", "--jobs", "1",
+    proc = run_cli("--method", "oracle", "--holes", str(tmp_path / "h.csv"), "--set", "terrain.bump_std=0.0", "--jobs", "1",
                    "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     cfg_json = json.loads((out / "config.json").read_text())

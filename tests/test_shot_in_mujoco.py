@@ -1,0 +1,30 @@
+"""The shooting's predicted landing point against the MuJoCo flight of the full scene."""
+
+import mujoco
+import numpy as np
+
+from mjgolf.config import get_preset
+from mjgolf.holes import sample_holes
+from mjgolf.scene import ball_start, build_scene
+from mjgolf.shoot import Shooter
+
+
+def test_predicted_landing_matches_the_mujoco_flight_within_1cm():
+    cfg = get_preset("paper")
+    shooter = Shooter(cfg)
+    for hole in sample_holes(cfg, 3, 77):
+        scene = build_scene(cfg, tuple(hole))
+        sol = shooter.solve(ball_start(cfg), scene.hole_pos)
+        model, data = scene.model, mujoco.MjData(scene.model)
+        scene.reset(data)
+        j = model.joint("ball")
+        qa, da = j.qposadr[0], j.dofadr[0]
+        data.qvel[da : da + 3] = sol.v0
+        h = model.opt.timestep
+        n = int(round(sol.flight_time / h))
+        for _ in range(n):
+            mujoco.mj_step(model, data)
+        # the ball is still in the air above the funnel at the predicted landing time
+        assert data.time == np.float64(n * h)
+        err = np.linalg.norm(data.qpos[qa : qa + 3] - sol.landing_pos)
+        assert err < 0.01, err
