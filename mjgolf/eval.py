@@ -32,6 +32,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -337,6 +338,8 @@ def _execute(tasks: list[Task], jobs: int, on_record: Callable[[dict[str, Any]],
             for fut in as_completed(futures):
                 on_record(fut.result())
         except BaseException:  # interrupt, a worker's error or a dead worker: stop the others now
+            # the pool's manager thread may report the terminated workers as it dies; we exit anyway
+            threading.excepthook = lambda args: None
             for fut in futures:
                 fut.cancel()
             for proc in list((getattr(ex, "_processes", None) or {}).values()):

@@ -209,8 +209,8 @@ def test_cli_small_run(tmp_path: Path) -> None:
 def test_cli_holes_file_and_overrides(tmp_path: Path) -> None:
     (tmp_path / "h.csv").write_text("x,y\n8.0,0.0\n")
     out = tmp_path / "run"
-    proc = run_cli("--method", "oracle", "--holes", str(tmp_path / "h.csv"), "--set", "terrain.bump_std=0.0", "--jobs", "1",
-                   "--out", str(out))
+    proc = run_cli("--method", "oracle", "--holes", str(tmp_path / "h.csv"), "--set", "terrain.bump_std=0.0",
+                   "--jobs", "1", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     cfg_json = json.loads((out / "config.json").read_text())
     assert cfg_json["config"]["terrain"]["bump_std"] == 0.0
@@ -317,7 +317,8 @@ def test_cli_sigterm_then_resume_with_two_jobs(full_run: Path, tmp_path: Path) -
     """A real interruption (SIGTERM while trials run on 2 worker processes), then --resume with 2 jobs
     gives the summary of the uninterrupted in-process run."""
     run = tmp_path / "run"
-    cmd = [sys.executable, "-m", "mjgolf.eval", "--n", "4", "--seed", "5", "--jobs", "2", "--out", str(run)]
+    cmd = [sys.executable, "-m", "mjgolf.eval", "--method", "oracle", "--n", "4", "--seed", "5", "--jobs", "2",
+           "--out", str(run)]
     proc = subprocess.Popen(cmd, env=_env(), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     results = run / "results.jsonl"
     deadline = time.monotonic() + 120
@@ -330,11 +331,12 @@ def test_cli_sigterm_then_resume_with_two_jobs(full_run: Path, tmp_path: Path) -
     assert proc.returncode in (0, 130), err
     assert "Traceback" not in err
     kept = read_lines(results)
-    assert 1 <= len(kept) <= 4
+    total = len(read_lines(full_run / "results.jsonl"))
+    assert 1 <= len(kept) <= total
     if proc.returncode == 130:
         assert "--resume" in err
     res = run_cli("--resume", "--out", str(run), "--jobs", "2")
     assert res.returncode == 0, res.stderr
     new = read_lines(results)
-    assert len(new) == 4 and new[: len(kept)] == kept
+    assert len(new) == total and new[: len(kept)] == kept
     assert load_summary(run) == load_summary(full_run)

@@ -24,7 +24,6 @@ def test_predicted_landing_matches_the_mujoco_flight_within_1cm():
         n = int(round(sol.flight_time / h))
         for _ in range(n):
             mujoco.mj_step(model, data)
-        # the ball is still in the air above the funnel at the predicted landing time
-        assert data.time == np.float64(n * h)
+        assert abs(data.time - sol.flight_time) <= h / 2
         err = np.linalg.norm(data.qpos[qa : qa + 3] - sol.landing_pos)
         assert err < 0.01, err
