@@ -41,7 +41,7 @@ from mjgolf.dataset import OUTCOMES, StrikeDataset
 from mjgolf.prehit import execute_prehit, plan_prehit
 from mjgolf.scene import ball_start
 from mjgolf.sysid import split_holdout
-from mjgolf.trial import Launch, TrialContext, register_method
+from mjgolf.trial import Launch, TrialContext, floats, register_method, shot_info
 
 SYSID_FILES = {"ransac": "ransac.json", "mlp": "mlp.npz"}
 HOLDOUT = 0.2  # fraction of the ok strikes held out for accuracy reports (as in mjgolf.sysid.fit_models)
@@ -120,10 +120,6 @@ def strike_in_scene(ctx: TrialContext, qdot: np.ndarray) -> strike.StrikeResult:
     return strike.finish(raw, ctx.cfg)
 
 
-def _floats(x: Any) -> list[float]:
-    return [float(a) for a in np.asarray(x, float).reshape(-1)]
-
-
 @dataclass(frozen=True)
 class Plan:
     """What a method decides before the robot moves."""
@@ -167,7 +163,7 @@ def _yaw_plan(ctx: TrialContext, inverse: str) -> Plan:
             sol = ctx.shooter.solve(cmd.p_sep, ctx.scene.hole_pos)
         cmd = canonical.invert(fm, sol.v0, qdot)
         qdot, psi = cmd.qdot, cmd.psi
-        extra = {"psi": psi, "v_pred": _floats(cmd.v_pred), "p_sep_pred": _floats(cmd.p_sep),
+        extra = {"psi": psi, "v_pred": floats(cmd.v_pred), "p_sep_pred": floats(cmd.p_sep),
                  "inversion_residual": cmd.residual}
     q_goal = canonical.rotate_config(so.q_goal, psi)
     return Plan(sol.v0, qdot, canonical.Rz(psi) @ so.v0, q_goal, sol, extra)
@@ -218,19 +214,13 @@ def robot_trial(ctx: TrialContext, plan_fn) -> Launch:
     v_launch = res.v_ball[0]
     sol = plan.shot
     info = {
-        "v0": _floats(plan.v0),
-        "shot": {
-            "iterations": int(sol.iterations),
-            "max_violation": float(sol.max_violation),
-            "solve_time": float(sol.solve_time),
-            "flight_time": float(sol.flight_time),
-            "landing_pos": _floats(sol.landing_pos),
-        },
-        "qdot_pred": _floats(plan.qdot),
-        "qdot_cmd": _floats(qdot_cmd),
+        "v0": floats(plan.v0),
+        "shot": shot_info(sol),
+        "qdot_pred": floats(plan.qdot),
+        "qdot_cmd": floats(qdot_cmd),
         "strike_outcome": OUTCOMES[int(res.outcome[0])],
-        "v_launch": _floats(v_launch),
-        "p_sep": _floats(res.p_sep[0]),
+        "v_launch": floats(v_launch),
+        "p_sep": floats(res.p_sep[0]),
         "launch_err": float(np.linalg.norm(v_launch - plan.v0)),
         "prehit_pos_err_m": float(pre.pos_err),
         "prehit_rot_err_deg": float(pre.rot_err_deg),

@@ -147,7 +147,7 @@ def trial_seed(run_seed: int, index: int) -> int:
     return int(np.random.SeedSequence([int(run_seed), int(index)]).generate_state(1, dtype=np.uint32)[0])
 
 
-def _floats(v: Any) -> list[float]:
+def floats(v: Any) -> list[float]:
     return [float(x) for x in np.asarray(v, float).reshape(-1)]
 
 
@@ -161,18 +161,19 @@ def oracle(ctx: TrialContext) -> Launch:
     dof = int(model.joint("ball").dofadr[0])
     data.qvel[dof:dof + 3] = sol.v0
     data.qvel[dof + 3:dof + 6] = 0.0
-    info = {
-        "v0": _floats(sol.v0),
-        "shot": {
-            "iterations": int(sol.iterations),
-            "max_violation": float(sol.max_violation),
-            "solve_time": float(sol.solve_time),
-            "flight_time": float(sol.flight_time),
-            "landing_pos": _floats(sol.landing_pos),
-            "landing_angle": float(sol.landing_angle),
-        },
+    return Launch(info={"v0": floats(sol.v0), "shot": shot_info(sol)})
+
+
+def shot_info(sol: Any) -> dict[str, Any]:
+    """The record fields of a `mjgolf.shoot.ShotSolution`."""
+    return {
+        "iterations": int(sol.iterations),
+        "max_violation": float(sol.max_violation),
+        "solve_time": float(sol.solve_time),
+        "flight_time": float(sol.flight_time),
+        "landing_pos": floats(sol.landing_pos),
+        "landing_angle": float(sol.landing_angle),
     }
-    return Launch(info=info)
 
 
 def run_trial(method: str, hole_xy: tuple[float, float], cfg: Config, index: int, seed: int,
@@ -220,7 +221,7 @@ def _run_trial(fn: TrialMethod, method: str, ctx: TrialContext, time_limit: floa
         "index": int(index),
         "method": method,
         "seed": int(seed),
-        "hole": _floats(hole_pos),
+        "hole": floats(hole_pos),
         "result": None,
         "success": False,
         "v0": None,
