@@ -98,7 +98,7 @@ def strike_in_scene(ctx: TrialContext, qdot: np.ndarray) -> strike.StrikeResult:
     """
     model, data = ctx.scene.model, ctx.data
     geo = strike.BallGeoms.from_model(model)
-    recorder = getattr(ctx, "recorder", None)
+    recorder = ctx.recorder
     saved = strike.enter_strike_mode(model, data, qdot)
     n = strike.STEPS
     p = np.empty((n, 3))
@@ -112,8 +112,7 @@ def strike_in_scene(ctx: TrialContext, qdot: np.ndarray) -> strike.StrikeResult:
         p[k] = data.xpos[geo.ball_body]
         bp[k] = data.xpos[geo.bodies]
         br[k] = data.xmat[geo.bodies].reshape(-1, 3, 3)
-        if recorder is not None:
-            recorder.capture(data)
+        recorder.capture(data)
     strike.exit_strike_mode(model, data, saved)
     d_head, d_other = strike.snapshot_distances(np, geo, p, bp, br)
     raw = strike.classify(np, d_head[None], d_other[None], p[None], v[None])
@@ -205,7 +204,7 @@ def robot_trial(ctx: TrialContext, plan_fn) -> Launch:
     pre = plan_prehit(scene, plan.v_aim, **kw)
     ctx.timings["prehit_plan"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    pre = execute_prehit(scene, data, pre)
+    pre = execute_prehit(scene, data, pre, on_step=ctx.recorder.capture)
     ctx.timings["prehit_execute"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()

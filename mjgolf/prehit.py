@@ -85,7 +85,7 @@ import dataclasses
 import functools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import mink
@@ -1027,12 +1027,16 @@ def _servo_gains(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndar
     return np.array(act), np.array(rob), np.array(kp), np.array(kv)
 
 
-def execute_prehit(scene: Scene, data: mujoco.MjData, result: PreHitResult) -> PreHitResult:
+def execute_prehit(
+    scene: Scene, data: mujoco.MjData, result: PreHitResult, on_step: Callable[[mujoco.MjData], None] | None = None
+) -> PreHitResult:
     r"""Drive the position servos along `result.trajectory` in `scene`, hold the stand-off until settled.
 
     ``data`` must be at the trajectory's start (e.g. freshly reset to ``home``); it is left at the
     settled stand-off with ``ctrl`` holding it, ready for the strike. Per simulation step the servo
     of joint j gets :math:`u_j = q_{r,j} + (\tau_{\mathrm{ff},j} + k_{v,j} \dot q_{r,j}) / k_{p,j}`.
+
+    `on_step(data)`, if given, is called after every simulation step (e.g. a video recorder).
 
     Returns `result` with the execution fields: face pose error against
     `PreHitResult.T_world_face_standoff`, minimum clearance along the executed path (in the
@@ -1067,6 +1071,8 @@ def execute_prehit(scene: Scene, data: mujoco.MjData, result: PreHitResult) -> P
         track = max(track, float(np.max(np.abs(data.qpos[idx] - ref[0]))))
         command(*ref)
         mujoco.mj_step(model, data)
+        if on_step is not None:
+            on_step(data)
         path[n] = data.qpos[idx]
         n += 1
     q_end = traj.waypoints[-1]
@@ -1074,6 +1080,8 @@ def execute_prehit(scene: Scene, data: mujoco.MjData, result: PreHitResult) -> P
     calm, settled, t_hold = 0, False, 0.0
     while t_hold < MAX_SETTLE:
         mujoco.mj_step(model, data)
+        if on_step is not None:
+            on_step(data)
         t_hold += h
         path[n] = data.qpos[idx]
         n += 1
