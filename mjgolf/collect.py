@@ -56,10 +56,10 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mjgolf import strike
-from mjgolf.cli import add_config_args, config_from_args
+from mjgolf.cli import add_config_args, config_from_args, run_cli
 from mjgolf.config import Config
 from mjgolf.dataset import OK, OUTCOMES, StrikeDataset
-from mjgolf.errors import ConfigError, MjgolfError, PreHitInfeasible
+from mjgolf.errors import ConfigError, PreHitInfeasible
 from mjgolf.strike import StrikeResult, StrikeSetup
 
 PROG = "mjgolf.collect"
@@ -358,8 +358,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        collect(
+    return run_cli(
+        PROG,
+        lambda: collect(
             config_from_args(args),
             n=args.n,
             seed=args.seed,
@@ -369,14 +370,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             fit=not args.no_fit,
             x64=args.x64,
             noise=not args.no_noise,
-        )
-    except MjgolfError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
-    return 0
+        ),
+    )
 
 
 if __name__ == "__main__":
