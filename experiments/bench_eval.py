@@ -32,6 +32,7 @@ if str(ROOT) not in sys.path:
 
 from mjgolf.config import get_preset, parse_overrides  # noqa: E402
 from mjgolf.holes import sample_holes  # noqa: E402
+from mjgolf.report import markdown_table as _markdown_table  # noqa: E402
 from mjgolf.report import stage_order  # noqa: E402
 from mjgolf.trial import method_names, run_trial, trial_seed  # noqa: E402
 
@@ -39,12 +40,8 @@ ANCHOR = "authors' PyBullet code: 2.9 s per trial in-process, 5.9 s as a fresh p
 
 
 def markdown_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
-    def cell(x: object) -> str:
-        return f"{x:.3f}" if isinstance(x, float) else str(x)
+    return _markdown_table(title, headers, rows, fmt=".3f")
 
-    lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def pin_one_cpu() -> str:

@@ -25,6 +25,7 @@ import numpy as np
 from mjgolf.config import Config, get_preset
 from mjgolf.errors import MjgolfError
 from mjgolf.prehit import CLEARANCE_MIN, DEFAULT_BACKSWING, PreHitResult, execute_prehit, plan_prehit, planning_model
+from mjgolf.report import markdown_table
 from mjgolf.scene import ball_start, build_scene
 from mjgolf.shoot import Shooter
 
@@ -41,15 +42,6 @@ def court_holes(cfg: Config, n: int, seed: int) -> np.ndarray:
     return np.column_stack([rng.uniform(cx - h, cx + h, n), rng.uniform(cy - h, cy + h, n), rng.uniform(-0.1, 0.1, n)])
 
 
-def markdown_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
-    """A titled markdown table; floats are printed with 4 significant digits."""
-
-    def cell(x: object) -> str:
-        return f"{x:.4g}" if isinstance(x, float) else str(x)
-
-    lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def run_trial(cfg: Config, shooter: Shooter, p_hole: np.ndarray, backswing: float) -> PreHitResult:

@@ -19,6 +19,7 @@ import numpy as np
 
 from mjgolf.config import Config, get_preset
 from mjgolf.errors import MjgolfError
+from mjgolf.report import markdown_table
 from mjgolf.shoot import Shooter
 
 P_BALL = np.array([0.0, 0.0, 0.41])  # m, world frame: launch position of the ball in the game
@@ -34,15 +35,6 @@ def court_holes(cfg: Config, n: int, seed: int) -> np.ndarray:
     ])
 
 
-def markdown_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
-    """A titled markdown table; floats are printed with 4 significant digits."""
-
-    def cell(x: object) -> str:
-        return f"{x:.4g}" if isinstance(x, float) else str(x)
-
-    lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def bench_shooting(cfg: Config, holes: np.ndarray) -> str:

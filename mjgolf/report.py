@@ -40,6 +40,18 @@ import numpy as np
 from mjgolf.eval import OUTCOME_COLUMNS, PAPER_RESULTS
 from mjgolf.stats import method_summary, wilson_interval
 
+
+def markdown_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[object]], fmt: str = ".4g") -> str:
+    """A titled markdown table (as the benchmark scripts print them); floats use format `fmt`."""
+
+    def cell(x: object) -> str:
+        return format(x, fmt) if isinstance(x, float) else str(x)
+
+    lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
 __all__ = ["FAILURE_CLASSES", "FIGURES", "Report", "category", "stage_order", "write_report"]
 
 FAILURE_CLASSES = ("success", "bad_strike", "inaccurate_launch", "infeasible", "unstable", "timeout")
