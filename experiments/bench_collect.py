@@ -1,32 +1,45 @@
-"""Benchmark of the strike backends: strikes per second of the dataset collection (mjgolf.collect).
+"""Benchmark of the strike backends: strikes per second of the dataset collection (mjgolf.collect),
+and their ratio to PyBullet's serial strike rate, measured side by side in the same run.
 
 Usage (from the repo root)::
 
     python experiments/bench_collect.py [--quick] [--batches 1024,4096,16384,65536] [--n-cpu 6500]
-                                        [--mjx-cpu-batch 32] [--no-mjx-cpu] [--preset paper]
+                                        [--n-pybullet 1000] [--repeats 3] [--mjx-cpu-batch 32]
+                                        [--no-mjx-cpu] [--preset paper]
 
 Prints markdown tables: strikes/s of
 
 * ``cpu``: MuJoCo C through ``mujoco.rollout`` on all cores (`mjgolf.backends.CpuBackend`);
 * ``mjx`` on the CPU (one small batch; JAX's CPU devices);
 * ``mjx`` on the GPU for each batch of ``--batches`` (if JAX sees a GPU; all GPUs, batch sharded);
-* PyBullet stepping the same strike serially (``not installed`` without pybullet): an iiwa from
-  ``pybullet_data`` with the club head fixed to its flange, the ball a backswing in front of the face, the
-  last two joints velocity-controlled and the others held, 0.5 ms steps, `strike.STEPS` steps per
-  strike from a saved state. It times the stepping only; its physics is not calibrated.
+* PyBullet striking serially (one thread; ``not installed`` rows without pybullet, an optional extra)
+  in the golfer world of the contact-fidelity study, `experiments.contact_fidelity.pybullet_scene.PbStrikeWorld`
+  (URDF generated from the MuJoCo strike model, same stand-off, tee and settled ball; settings profile
+  ``paper``), twice: at the paper's 1/200 s and at mjgolf's timestep (``sim.timestep``, 0.5 ms). Each
+  simulates mjgolf's strike window, ``strike.STEPS * sim.timestep``, in the nearest whole number of
+  steps (66 steps of 0.5 ms = 33 ms: 7 steps at 1/200 s), on the first ``--n-pybullet`` commands of the
+  MuJoCo rows, as the authors' code does: restore the saved state, set the motor commands, step (the
+  world has no gravity: gravity and drag on the ball are applied each step, as `PbStrikeWorld` does),
+  read the ball's velocity. ``ok`` is the fraction of strikes that launched the ball (speed over
+  0.1 m/s at the end of the window), not mjgolf's classification.
 
-JIT compilation is timed separately from the steady-state rate (the rate excludes it). Then the
-launch noise floor (`mjgolf.strike.noise_floor`) of the CPU backend. ``--quick`` runs the CPU
-backends only, on small batches. Needs the stand-off and sampler caches of ``$MJGOLF_CACHE`` (made
-by ``python -m mjgolf.collect``) or the project's dependencies to make them.
+then the ratio of every mjgolf row's strikes/s to PyBullet's at 1/200 s and at 0.5 ms (the anchor: the
+paper authors' PyBullet code strikes in 0.68 ms on one core, about 1,470 strikes/s, at 1/200 s with the
+state restored between strikes). The cpu and PyBullet rates are the best of ``--repeats`` timings (the
+machine may be shared). JIT compilation is timed separately from the steady-state rate (the rate
+excludes it). Then the launch noise floor (`mjgolf.strike.noise_floor`) of the CPU backend. ``--quick``
+runs the CPU backends only, on small batches (1024 cpu strikes, 256 PyBullet strikes). Needs the
+stand-off and sampler caches of ``$MJGOLF_CACHE`` (made by ``python -m mjgolf.collect``) or the
+project's dependencies to make them.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -39,16 +52,26 @@ from mjgolf.cli import add_config_args, config_from_args  # noqa: E402
 from mjgolf.collect import cache_dir, load_or_design  # noqa: E402
 from mjgolf.dataset import OK  # noqa: E402
 from mjgolf.errors import MjgolfError  # noqa: E402
+from mjgolf.report import markdown_table  # noqa: E402
 
 HEAD = ["backend", "device", "batch", "strikes", "compile s", "run s", "strikes/s", "ok"]
+PB_PROFILE = "paper"  # settings profile of PbStrikeWorld (the paper's contact parameters)
+PB_PAPER_TIMESTEP = 1.0 / 200.0  # s, the paper's PyBullet timestep
+PAPER_ANCHOR = "the paper authors' PyBullet code: 0.68 ms a strike on one core (about 1,470 strikes/s) at 1/200 s"
 
 
 def table(title: str, rows: Sequence[Sequence[object]], head: Sequence[str] = HEAD) -> str:
-    def cell(x: object) -> str:
-        return f"{x:.4g}" if isinstance(x, float) else str(x)
+    return markdown_table(title, head, rows)
 
-    lines = [f"### {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    return "\n".join(lines + ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows])
+
+def _best(fn: Callable[[], object], repeats: int) -> tuple[float, object]:
+    """(smallest wall s over `repeats` calls of fn, the result of the last call)."""
+    best, out = math.inf, None
+    for _ in range(max(repeats, 1)):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
 
 
 def _timed(be, qdot: np.ndarray) -> tuple[float, float]:
@@ -61,10 +84,10 @@ def _timed(be, qdot: np.ndarray) -> tuple[float, float]:
     return wall, ok
 
 
-def bench_cpu(setup, qdot: np.ndarray) -> list[object]:
+def bench_cpu(setup, qdot: np.ndarray, repeats: int = 1) -> list[object]:
     be = CpuBackend(setup)
     be.run(qdot[:64])  # warm-up
-    wall, ok = _timed(be, qdot)
+    wall, ok = min(_timed(be, qdot) for _ in range(max(repeats, 1)))
     return ["cpu (rollout)", be.device, be.batch, len(qdot), 0.0, wall, len(qdot) / wall, ok]
 
 
@@ -79,74 +102,66 @@ def bench_mjx(setup, qdot: np.ndarray, batch: int, devices) -> list[object]:
     return ["mjx", be.device, be.batch, n, be.compile_time, wall, n / wall, ok]
 
 
-def bench_pybullet(setup, qdot: np.ndarray, backswing: float) -> list[object] | None:
-    """Serial PyBullet stepping of the strike; None if pybullet is not importable."""
+def _h_label(h: float) -> str:
+    """A timestep as "5 ms (1/200 s)"."""
+    return f"{h * 1e3:g} ms (1/{1.0 / h:.4g} s)"
+
+
+def bench_pybullet(setup, qdot: np.ndarray, timestep: float, repeats: int) -> list[object] | None:
+    """Serial PyBullet strikes of mjgolf's strike window at `timestep`; None if pybullet is not importable.
+
+    The world is `PbStrikeWorld` (profile `PB_PROFILE`); each strike restores its saved state, sets the
+    motors to the command, steps ``strike.STEPS * sim.timestep / timestep`` times (with the ball's gravity
+    and drag, as `PbStrikeWorld` applies them) and reads the ball's velocity. Best of `repeats` timings."""
     try:
         import pybullet as p
-        import pybullet_data
     except ImportError:
         return None
-    cfg, m = setup.cfg, setup.model
-    cid = p.connect(p.DIRECT)
+    from experiments.contact_fidelity.pybullet_scene import PROFILES, PbStrikeWorld, pybullet_available
+
+    world = PbStrikeWorld(setup, PROFILES[PB_PROFILE], timestep)
     try:
-        p.setAdditionalSearchPath(pybullet_data.getDataPath())
-        p.setGravity(0, 0, -cfg.sim.gravity)
-        p.setPhysicsEngineParameter(fixedTimeStep=cfg.sim.timestep, numSolverIterations=50)
-        base = setup.q_standoff[:2]
-        arm_q = setup.q_standoff[2:9]
-        robot = p.loadURDF("kuka_iiwa/model.urdf", [base[0], base[1], 0.15], useFixedBase=True)
-        for j in range(7):
-            p.resetJointState(robot, j, arm_q[j])
-        # Club head (box, 0.25 kg) fixed to the flange at the club's offset; face along the flange's -y.
-        half = m.geom_size[m.geom("club_head").id]
-        off = np.array([0.10, 0.0, 0.30 + 0.045])
-        ls = p.getLinkState(robot, 6, computeForwardKinematics=True)
-        pos, orn = p.multiplyTransforms(ls[4], ls[5], off.tolist(), [0, 0, 0, 1])
-        box = p.createCollisionShape(p.GEOM_BOX, halfExtents=half.tolist())
-        head = p.createMultiBody(0.25, box, basePosition=pos, baseOrientation=orn)
-        p.createConstraint(robot, 6, head, -1, p.JOINT_FIXED, [0, 0, 0], off.tolist(), [0, 0, 0])
-        # Ball `backswing` in front of the face centre along its normal (-y of the head).
-        rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        normal = -rot[:, 1]
-        face = np.array(pos) + half[1] * normal
-        sphere = p.createCollisionShape(p.GEOM_SPHERE, radius=cfg.ball.radius)
-        ball_pos = face + (backswing + cfg.ball.radius) * normal
-        ball = p.createMultiBody(cfg.ball.mass, sphere, basePosition=ball_pos.tolist())
-        p.changeDynamics(ball, -1, restitution=cfg.ball.restitution, linearDamping=0, angularDamping=0)
-        p.changeDynamics(head, -1, restitution=cfg.ball.restitution)
-        state = p.saveState()
-        n = min(len(qdot), 256)
-        t0 = time.perf_counter()
-        speeds = []
-        for q in qdot[:n]:
-            p.restoreState(state)
-            p.setJointMotorControlArray(
-                robot,
-                list(range(5)),
-                p.POSITION_CONTROL,
-                targetPositions=arm_q[:5].tolist(),
-                forces=[320, 320, 176, 176, 110],
-            )
-            p.setJointMotorControlArray(
-                robot, [6, 5], p.VELOCITY_CONTROL, targetVelocities=[q[0], q[1]], forces=[1e4, 1e4]
-            )
-            for _ in range(strike.STEPS):
-                p.stepSimulation()
-            speeds.append(np.linalg.norm(p.getBaseVelocity(ball)[0]))
-        wall = time.perf_counter() - t0
-        moved = float(np.mean(np.array(speeds) > 0.1))
-        return [
-            "pybullet (serial)",
-            f"PyBullet {p.getAPIVersion()}, 1 thread",
-            1,
-            n,
-            0.0,
-            wall,
-            n / wall,
-            f"ball moved {moved:.2f}",
-        ]
+        c = world.c
+        steps = max(int(round(strike.STEPS * setup.cfg.sim.timestep / world.h)), 1)
+
+        def strikes() -> np.ndarray:
+            speed = np.empty(len(qdot))
+            for i, q in enumerate(qdot):
+                p.restoreState(world._state, physicsClientId=c)
+                world._hold(q)  # velocity motors on the striking joints, the others held
+                for _ in range(steps):
+                    world._ball_forces()
+                    p.stepSimulation(physicsClientId=c)
+                speed[i] = np.linalg.norm(p.getBaseVelocity(world.ball, physicsClientId=c)[0])
+            return speed
+
+        wall, speed = _best(strikes, repeats)
     finally:
-        p.disconnect(cid)
+        world.close()
+    return [
+        f"pybullet (serial), {_h_label(world.h)} x {steps} steps",
+        f"PyBullet {pybullet_available()[1]}, 1 thread, profile {PB_PROFILE}",
+        1,
+        len(qdot),
+        "-",
+        wall,
+        len(qdot) / wall,
+        f"launched {np.mean(speed > 0.1):.2f}",
+    ]
+
+
+def ratio_table(mj_rows: Sequence[Sequence[object]], pb: dict[float, list[object] | None]) -> str:
+    """mjgolf strikes/s over PyBullet's serial strikes/s at each timestep of `pb`."""
+    rates = {h: float(r[6]) if r else None for h, r in pb.items()}
+    head = ["mjgolf backend", "device", "batch", "strikes/s"] + [
+        f"x PyBullet serial at {_h_label(h)}" + (f" = {v:.4g}/s" if v else " (not installed)") for h, v in rates.items()
+    ]
+    rows = [
+        [r[0], r[1], r[2], r[6]] + [float(r[6]) / v if v else "-" for v in rates.values()]
+        for r in mj_rows
+        if isinstance(r[6], float)
+    ]
+    return table("mjgolf vs PyBullet serial (ratio of strikes/s, same run)", rows, head)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -154,6 +169,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="CPU backends only, small batches")
     ap.add_argument("--batches", default="1024,4096,16384,65536", help="MJX batch sizes on the GPU")
     ap.add_argument("--n-cpu", type=int, default=None, help="strikes for the cpu backend (default 6500, quick 1024)")
+    ap.add_argument(
+        "--n-pybullet", type=int, default=None, help="PyBullet strikes per timestep (default 1000, quick 256)"
+    )
+    ap.add_argument("--repeats", type=int, default=3, help="timings of the cpu and PyBullet rows (best is kept)")
     ap.add_argument("--mjx-cpu-batch", type=int, default=None, help="MJX-on-CPU batch (default 32, quick 8)")
     ap.add_argument("--no-mjx-cpu", action="store_true", help="skip MJX on the CPU (a minute of compilation)")
     ap.add_argument("--seed", type=int, default=0)
@@ -171,9 +190,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     rng = np.random.default_rng(args.seed)
     n_cpu = args.n_cpu or (1024 if args.quick else 6500)
-    qdot = rng.multivariate_normal(design.mean, design.cov, size=max(n_cpu, max(batches, default=0), 64))
+    n_pb = args.n_pybullet or (256 if args.quick else 1000)
+    size = max(n_cpu, n_pb, max(batches, default=0), 64)
+    qdot = rng.multivariate_normal(design.mean, design.cov, size=size)
 
-    rows = [bench_cpu(setup, qdot[:n_cpu])]
+    rows = [bench_cpu(setup, qdot[:n_cpu], args.repeats)]
     gpus = []
     try:
         import jax
@@ -190,19 +211,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     if have_jax and gpus and not args.quick:
         for b in batches:
             rows.append(bench_mjx(setup, qdot[: 2 * b] if len(qdot) >= 2 * b else np.resize(qdot, (2 * b, 2)), b, gpus))
-    pb = bench_pybullet(setup, qdot, standoff.backswing)
-    rows.append(pb if pb else ["pybullet (serial)", "not installed", "-", "-", "-", "-", "-", "-"])
+    mj_rows = list(rows)
+    pb = {
+        h: bench_pybullet(setup, qdot[:n_pb], h, args.repeats)
+        for h in dict.fromkeys([PB_PAPER_TIMESTEP, cfg.sim.timestep])
+    }
+    for h, r in pb.items():
+        rows.append(r or [f"pybullet (serial), {_h_label(h)}", "not installed", "-", "-", "-", "-", "-", "-"])
     if not gpus:
         rows.append(
             ["mjx (GPU)", "no GPU visible to JAX" if have_jax else "JAX not installed", "-", "-", "-", "-", "-", "-"]
         )
     print(
         table(
-            f"Strike collection throughput ({cfg.name} preset, {strike.STEPS} steps of "
-            f"{cfg.sim.timestep * 1e3:g} ms per strike)",
+            f"Strike collection throughput ({cfg.name} preset, strikes of {strike.STEPS} steps of "
+            f"{cfg.sim.timestep * 1e3:g} ms = {strike.STEPS * cfg.sim.timestep * 1e3:g} ms; cpu and PyBullet rows "
+            f"best of {max(args.repeats, 1)})",
             rows,
         )
     )
+    print()
+    print(ratio_table(mj_rows, pb))
+    paper = pb.get(PB_PAPER_TIMESTEP)
+    here = f"; measured here: {1e3 / paper[6]:.3g} ms a strike ({paper[6]:.4g} strikes/s)" if paper else ""
+    print(f"\nAnchor: {PAPER_ANCHOR}{here}.")
     print()
     nf = strike.noise_floor(CpuBackend(setup).run, design.mean, design.cov)
     print(

@@ -450,7 +450,7 @@
                             <geom class="club_visual" size="0.029 0.001 0.024" pos="0.1 -0.0145 0.3" type="box" material="face"/>
                             <geom name="shaft" class="club_collision" size="0.012 0.15" pos="0 0 0.15" quat="0 1 0 0" type="capsule" mass="0.08"/>
                             <geom name="hosel" class="club_collision" size="0.01 0.035" pos="0.035 0 0.3" quat="0.707107 0 -0.707107 0" type="capsule" mass="0.02"/>
-                            <geom name="club_head" class="club_collision" size="0.03 0.015 0.025" pos="0.1 0 0.3" type="box" priority="1" solref="-1.07287e+06 -12.8985" solimp="0.999 0.999" mass="0.25"/>
+                            <geom name="club_head" class="club_collision" size="0.03 0.015 0.025" pos="0.1 0 0.3" type="box" priority="1" solref="-1.51258e+07 -71.2984" solimp="0.0001 0.999 0.05 0.5 1" mass="0.25"/>
                             <site name="club_face" pos="0.1 -0.015 0.3" quat="0.707107 0.707107 0 0" group="4"/>
                           </body>
                         </frame>

@@ -5,8 +5,8 @@ the same position test (`strike.snapshot_distances`, `strike.classify`), so they
 their physics arithmetic.
 
 * `CpuBackend` (``cpu``): a persistent ``rollout.Rollout(nthread=os.cpu_count())`` with one
-  `MjData` per thread. The rollout model is the strike model plus frame sensors (pose of every body
-  carrying a geom the ball can touch, position and linear velocity of the ball), which is all that
+  `MjData` per thread. The rollout model is the strike model plus frame sensors (world pose of every
+  geom the ball can touch, position and linear velocity of the ball), which is all that
   is recorded (``state`` output off). Sensors are computed in the step's forward pass, so sensor
   row k is snapshot k (time k h). The warm start is zero for every strike, so results do not depend
   on the thread a strike runs on.
@@ -67,20 +67,30 @@ def _check_qdot(qdot: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------------------------------------ cpu
 
 
+def _geom_name(spec: mujoco.MjSpec, model: mujoco.MjModel, g: int) -> str:
+    """Name of geom g (compiled id) in `spec`, naming it ``rec_geom<g>`` there if it has none."""
+    if model.geom(g).name:
+        return model.geom(g).name
+    b = int(model.geom_bodyid[g])
+    sg = spec.body(model.body(b).name).geoms[g - int(model.body_geomadr[b])]
+    if not sg.name:
+        sg.name = f"rec_geom{g}"
+    return sg.name
+
+
 def recording_model(setup: StrikeSetup) -> mujoco.MjModel:
     """The strike model plus the frame sensors the CPU backend records (see the module docstring)."""
     spec = setup.scene.spec.copy()
     geo = setup.geo
-    obj = mujoco.mjtObj.mjOBJ_XBODY  # the body frame (mjOBJ_BODY would be its inertial frame)
-    for b in geo.bodies:
-        name = setup.model.body(int(b)).name
+    for g in geo.geoms:
         for t in (
             mujoco.mjtSensor.mjSENS_FRAMEPOS,
             mujoco.mjtSensor.mjSENS_FRAMEXAXIS,
             mujoco.mjtSensor.mjSENS_FRAMEYAXIS,
             mujoco.mjtSensor.mjSENS_FRAMEZAXIS,
         ):
-            spec.add_sensor(type=t, objtype=obj, objname=name)
+            spec.add_sensor(type=t, objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=_geom_name(spec, setup.model, int(g)))
+    obj = mujoco.mjtObj.mjOBJ_XBODY  # the body frame (mjOBJ_BODY would be its inertial frame)
     ball = setup.model.body(geo.ball_body).name
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=obj, objname=ball)
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMELINVEL, objtype=obj, objname=ball)
@@ -130,11 +140,12 @@ class CpuBackend:
             state=None,
             sensordata=sens,
         )
-        nb = len(self.setup.geo.bodies)
-        frames = sens[..., : 12 * nb].reshape(n, STEPS, nb, 4, 3)  # position, then the x, y, z axes
-        rot = frames[..., 1:, :].swapaxes(-1, -2)  # axes as columns: MuJoCo's xmat
-        p_ball, v_ball = sens[..., 12 * nb : 12 * nb + 3], sens[..., 12 * nb + 3 : 12 * nb + 6]
-        d_head, d_other = strike.snapshot_distances(np, self.setup.geo, p_ball, frames[..., 0, :], rot)
+        ng = len(self.setup.geo.geoms)
+        frames = sens[..., : 12 * ng].reshape(n, STEPS, ng, 4, 3)  # position, then the x, y, z axes
+        rot = frames[..., 1:, :].swapaxes(-1, -2)  # axes as columns: MuJoCo's geom_xmat
+        p_ball, v_ball = sens[..., 12 * ng : 12 * ng + 3], sens[..., 12 * ng + 3 : 12 * ng + 6]
+        d = strike.geom_distances_world(np, self.setup.geo, p_ball, frames[..., 0, :], rot)
+        d_head, d_other = strike.split_distances(np, self.setup.geo, d)
         return strike.classify(np, d_head, d_other, p_ball, v_ball)
 
     def run(self, qdot: np.ndarray) -> StrikeResult:

@@ -47,6 +47,7 @@ import importlib.metadata
 import json
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -201,6 +202,27 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
+def _start_fit_warm_up(n: int) -> None:
+    """`mjgolf.sysid.MLPModel.warm_up` for `fit_models` on n strikes, in a daemon thread (no-op without
+    the sysid dependencies). XLA compiles without the GIL, beside the GIL-free rollout threads. Started
+    after the set-up, whose imports (mink's qpsolvers probes for JAX) must not race the thread's."""
+    try:
+        from mjgolf.sysid import MLPModel
+    except ImportError:
+        return
+    def run() -> None:
+        # A thread that imports (pure Python, holding the GIL) makes the main thread wait up to a whole
+        # switch interval (5 ms) for the GIL after every numpy call of the strike post-processing.
+        old = sys.getswitchinterval()
+        sys.setswitchinterval(1e-4)
+        try:
+            MLPModel(pad_to=n).warm_up(n)
+        finally:
+            sys.setswitchinterval(old)
+
+    threading.Thread(target=run, name="mlp-warm-up", daemon=True).start()
+
+
 def collect(
     cfg: Config,
     n: int = 8192,
@@ -234,6 +256,8 @@ def collect(
     design = load_or_design(setup, standoff, cpu.run, cache / "sampler.json")
     be = cpu if backend == "cpu" else make_backend(backend, setup, batch, x64=x64)
     t_setup = time.perf_counter() - t_start
+    if fit:  # import JAX and compile the MLP trainer on a spare thread while the strikes run
+        _start_fit_warm_up(n)
 
     qdot = np.random.default_rng(seed).multivariate_normal(design.mean, design.cov, size=n)
     chunks = [qdot[i : i + be.batch] for i in range(0, n, be.batch)]

@@ -1,12 +1,23 @@
 r"""Contact parameters that realise a coefficient of restitution in MuJoCo.
 
-MuJoCo has no restitution attribute. A contact is a spring-damper on the penetration r,
-:math:`\ddot r = -k r - b \dot r` (negative `solref` = (-k, -b), with impedance close to 1), and
-the restitution follows from k, b and the timestep. We choose the stiffness so that half an
-oscillation of the *discrete* spring lasts exactly `n_half` steps: for semi-implicit Euler that is
-:math:`\omega h = 2 \sin(\pi / (2 n))`. Then the exit speed is independent of where inside a step
-the contact began, so neighbouring strikes do not scatter. The damping b is then found by
-bisection on a measured two-body impact until the measured restitution equals the target.
+MuJoCo has no restitution attribute. A contact constraint drives the penetration r (> 0 inside)
+towards the reference acceleration :math:`a_{ref} = -b \dot r - k\, d(r)\, r` (negative `solref` =
+(-k, -b), stiffness and damping given directly), and its impedance d(r) (`solimp`) blends that with
+the unconstrained motion: per unit effective mass :math:`\ddot r = -(d/d_{max})\, b \dot r -
+(d/d_{max})^2 k r`.
+
+Club-ball contact. The impedance ramps linearly from d_min = 1e-4 at first touch to d_max over a
+width `CLUB_WIDTH` (50 mm) deeper than any penetration (`SOLIMP_CLUB`, power 1), so the contact is
+the Hunt-Crossley-like law :math:`\ddot r = -K r^3 - B r \dot r` with :math:`K = k / w^2`,
+:math:`B = b / w`. Its force vanishes at zero penetration, so the launch is continuous in the
+command: a contact that begins (or ends) a step earlier starts (ends) with a force of nearly zero,
+instead of the full damper kick :math:`b \dot r h` of a hard (constant-impedance) spring-damper.
+The restitution of this law depends only on :math:`B / \sqrt K`, not on the impact speed, and
+because the force also vanishes where the ball leaves, the exit speed hardly depends on where
+inside a step the contact began (a spread of about 5e-4 in e over onset phases at 5 m/s). K is chosen
+so that the contact of a free cubic spring lasts `N_CONTACT` = 10 steps at the reference approach
+speed `V_REF` = 5 m/s (the duration scales as :math:`v^{-1/2}`); B is then found by root-finding (Illinois) on a
+measured two-body impact until the restitution averaged over onset phases equals the target.
 
 Terrain contacts use MuJoCo's positive `solref` = (timeconst, dampratio); the damping ratio is
 calibrated the same way on a measured drop.
@@ -20,8 +31,12 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-SOLIMP_HARD = (0.999, 0.999, 0.001, 0.5, 2.0)
-N_HALF = 6  # steps per half oscillation of the club-ball contact
+CLUB_WIDTH = 0.05  # m, impedance ramp of the club-ball contact: deeper than any penetration
+SOLIMP_CLUB = (1e-4, 0.999, CLUB_WIDTH, 0.5, 1.0)  # linear ramp from d_min at first touch to d_max
+N_CONTACT = 10  # steps the club-ball contact lasts at V_REF (undamped cubic spring)
+V_REF = 5.0  # m/s, approach speed of the stiffness choice and of the calibration impact
+N_PHASES = 12  # onset phases the calibration averages over
+_LEMNISCATE = 1.3110287771460599  # integral_0^1 dx / sqrt(1 - x^4)
 
 
 class SpringDamper(NamedTuple):
@@ -54,27 +69,59 @@ def measure_impact(model: mujoco.MjModel, speed: float, gap: float) -> float:
     return float((d.qvel[1] - d.qvel[0]) / speed)
 
 
+def impact_phases(model: mujoco.MjModel, speed: float, n: int = N_PHASES) -> np.ndarray:
+    """Restitution of the impact model at `n` onset phases evenly spread over one step."""
+    h = model.opt.timestep
+    return np.array([measure_impact(model, speed, (0.3 + i / n) * speed * h) for i in range(n)])
+
+
 @functools.lru_cache(maxsize=32)
 def club_ball_contact(
     restitution: float, timestep: float, m_head: float = 0.25, m_ball: float = 0.002, radius: float = 0.06
 ) -> SpringDamper:
-    """Calibrate (k, b) so that a head-on impact has the given restitution at `timestep`."""
-    omega = 2.0 * np.sin(np.pi / (2 * N_HALF)) / timestep
-    k = omega**2 / SOLIMP_HARD[0]
+    r"""Calibrate (k, b) so that a head-on impact has the given restitution at `timestep`.
+
+    The stiffness makes the undamped cubic contact :math:`\ddot r = -K r^3` last `N_CONTACT` steps
+    at `V_REF`: its duration is :math:`2 \varpi_2 (2 / K)^{1/4} v^{-1/2}` with
+    :math:`\varpi_2 = \int_0^1 dx / \sqrt{1 - x^4}`. The damping is solved (`_illinois`) until the
+    restitution averaged over `N_PHASES` onset phases equals the target; ``restitution`` of the
+    result is that mean.
+    """
+    cubic = 2.0 * (2.0 * _LEMNISCATE / (N_CONTACT * timestep * np.sqrt(V_REF))) ** 4
+    k = cubic * CLUB_WIDTH**2
 
     def e_of(b: float) -> float:
-        xml = _impact_xml(timestep, (-k, -b), SOLIMP_HARD, m_head, m_ball, radius)
-        return measure_impact(mujoco.MjModel.from_xml_string(xml), 5.0, 0.3 * 5.0 * timestep)
+        xml = _impact_xml(timestep, (-k, -b), SOLIMP_CLUB, m_head, m_ball, radius)
+        return float(impact_phases(mujoco.MjModel.from_xml_string(xml), V_REF).mean())
 
-    lo, hi = 0.0, 2.0 * omega
-    for _ in range(40):
-        b = 0.5 * (lo + hi)
-        if e_of(b) > restitution:
-            lo = b
+    b, e = _illinois(e_of, restitution, 0.0, float(np.sqrt(cubic) * CLUB_WIDTH))  # B / sqrt(K) in [0, 1]
+    return SpringDamper(k, b, (-k, -b), SOLIMP_CLUB, e)
+
+
+def _illinois(f, target: float, lo: float, hi: float, tol: float = 1e-11, max_iter: int = 60) -> tuple[float, float]:
+    """Root of the decreasing f(x) = target in [lo, hi] by the Illinois (modified regula falsi) method:
+    (x, f(x)) with |f(x) - target| <= tol. A dozen evaluations where bisection needs forty. A target
+    outside [f(hi), f(lo)] gives the nearer end (where bisection would converge)."""
+    f_lo, f_hi = f(lo) - target, f(hi) - target
+    if f_lo <= 0.0 or f_hi >= 0.0:  # out of reach (e.g. a contact that tunnels at a coarse step): the nearer end
+        return (lo, f_lo + target) if f_lo <= 0.0 else (hi, f_hi + target)
+    side = 0
+    for _ in range(max_iter):
+        x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        fx = f(x) - target
+        if abs(fx) <= tol:
+            break
+        if fx > 0.0:
+            lo, f_lo = x, fx
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
         else:
-            hi = b
-    b = 0.5 * (lo + hi)
-    return SpringDamper(k, b, (-k, -b), SOLIMP_HARD, e_of(b))
+            hi, f_hi = x, fx
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+    return x, fx + target
 
 
 def _drop_xml(h: float, solref, radius: float, mass: float, condim: int, friction, cell: float) -> str:

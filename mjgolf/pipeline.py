@@ -40,7 +40,7 @@ from mjgolf.config import Config
 from mjgolf.dataset import OUTCOMES, StrikeDataset
 from mjgolf.prehit import execute_prehit, plan_prehit
 from mjgolf.scene import ball_start
-from mjgolf.sysid import split_holdout
+from mjgolf.sysid import fit_fingerprint, fit_models, split_holdout
 from mjgolf.trial import Launch, TrialContext, floats, register_method, shot_info
 
 SYSID_FILES = {"ransac": "ransac.json", "mlp": "mlp.npz"}
@@ -71,16 +71,25 @@ def sysid_folder(cfg: Config) -> Path:
             print(f"mjgolf: {why} {folder}; running mjgolf.collect first", file=sys.stderr)
             collect.collect(cfg, out=folder, log=lambda s: print(s, file=sys.stderr))
             (folder / "forward.json").unlink(missing_ok=True)
+        elif _read_json(folder / "sysid_report.json").get("fit_code") != fit_fingerprint():
+            print(f"mjgolf: the sysid fitting code changed since {folder} was fitted; refitting", file=sys.stderr)
+            ds = StrikeDataset.load(folder)
+            print(fit_models(ds, folder, seed=int(ds.meta.get("seed", 0))).summary(), file=sys.stderr)
     return folder
 
 
-def _fingerprint(folder: Path) -> str | None:
+def _read_json(path: Path) -> dict[str, Any]:
     import json
 
     try:
-        return json.loads((folder / "meta.json").read_text()).get("code_fingerprint")
+        d = json.loads(path.read_text())
     except (OSError, ValueError):
-        return None
+        return {}
+    return d if isinstance(d, dict) else {}
+
+
+def _fingerprint(folder: Path) -> str | None:
+    return _read_json(folder / "meta.json").get("code_fingerprint")
 
 
 @functools.lru_cache(maxsize=8)

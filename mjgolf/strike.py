@@ -33,14 +33,16 @@ on the drive's limit as much as on the command. The control range becomes +-`QDO
 Timeline and launch velocity
 ----------------------------
 A strike starts from `StrikeSetup`: the robot at rest at ``q_standoff`` (the ball has settled on
-the tee for `SETTLE_STEPS` steps with the robot held there) and runs exactly `STEPS` = 60 steps
-(30 ms of 0.5 ms). From the pre-hit stage's 7 cm backswing the head meets the ball after about
-15 ms at the dataset's mean command and leaves it about 3 ms later; see ``meta.json`` of a dataset
-for the spread. Snapshot k is the state at :math:`t_k = k h` (positions and velocities that step k
-starts from). At every snapshot the *position test* `geom_distances` computes the signed distance
-from the ball's surface to every geom the ball can collide with (exact signed distance functions
-of the club-head box, capsules, cylinders and spheres, from the body poses); the same numpy/JAX
-code serves both backends, so they classify identically.
+the tee for `SETTLE_STEPS` steps with the robot held there) and runs exactly `STEPS` = 66 steps
+(33 ms of 0.5 ms). From the pre-hit stage's 7 cm backswing the head meets the ball after about
+15 ms at the dataset's mean command and leaves it about 4 ms later (3.2-5.5 ms over the dataset:
+the cubic contact of `mjgolf.contact` lasts longer at lower speed; the slowest sampled commands
+touch at 23.5 ms and are read at 31 ms); see ``meta.json`` of a dataset for the spread.
+Snapshot k is the state at :math:`t_k = k h` (positions and velocities that step k starts from).
+At every snapshot the *position test* `geom_distances` computes the signed distance from the
+ball's surface to every geom the ball can collide with (exact signed distance functions of the
+club-head box, capsules, cylinders and spheres, from the body poses); the same numpy/JAX code
+serves both backends, so they classify identically.
 
 * touch: the first snapshot with head distance < 0 (MuJoCo's contact is active exactly then);
 * separation: the first later snapshot :math:`k_s` with head distance >= 0. The separation instant
@@ -68,17 +70,19 @@ Notes on the physics
 --------------------
 The launch is not the impulse law along the face normal of the goal pose. From the 7 cm stand-off
 the head's outer half (farther from the joint-7 axis) meets the 60 mm ball first, and the face
-turns by about 0.2 rad during the 3 ms contact while the ball rolls outwards across it: at the
-impulse-law command (joint 7 alone) the contact runs from 10 to 24 mm off the face centre and the
-ball leaves about 10 % faster and 12 deg steeper than :math:`(1 + e)` x face speed along the goal
-normal. The commands whose launches match the shooter's (`mjgolf.collect`) use joint 6 to aim,
+turns during the ~4 ms contact (about 0.2 rad over the first 3 ms) while the ball rolls outwards
+across it: at the impulse-law command (joint 7 alone) the contact runs from 10 to 24 mm off the
+face centre and the ball leaves about 10 % faster and 12 deg steeper than :math:`(1 + e)` x face
+speed along the goal normal. The commands whose launches match the shooter's (`mjgolf.collect`) use joint 6 to aim,
 which puts the contact on the head's outer edge (x = 30 mm).
 
-The response is smooth between steps but jumps where the contact's first (or last) step changes:
-the contact's linear damping b (calibrated for e = 0.98 in `mjgolf.contact`) gives the ball a
-kick of about :math:`b\, v_n h` = 12.9 x 6.4 x 0.0005 = 0.04 m/s in the step the contact starts,
-however shallow the penetration. b scales with 1/h in the calibration, so a smaller timestep does
-not help; a penetration-dependent impedance would. `noise_floor` measures it.
+The launch is continuous in the command. The club-ball contact force of `mjgolf.contact` ramps
+from zero at first touch (a penetration-dependent impedance), so a contact that starts or ends a
+step earlier changes the launch by only a few 1e-5 m/s; the former hard spring-damper gave the ball
+a damper kick :math:`b\, v_n h` of about 0.04 m/s in its first step however shallow the
+penetration, so the launch jumped by that much wherever the first step changed. What `noise_floor`
+still sees (a coarse-line maximum of about 9e-3 m/s) is the kink where the rolling contact crosses
+the head's outer edge (x = 30 mm): the box's normal turns from the face's to the edge's there.
 """
 
 from __future__ import annotations
@@ -105,7 +109,7 @@ STRIKE_JOINTS = ("joint7", "joint6")  # column order of qdot: q1 (last joint), q
 STRIKE_ACTUATORS = ("actuator7", "actuator6")
 KV = (7.0, 40.0)  # N m s/rad, velocity-servo gains of (joint7, joint6); see the module docstring
 QDOT_LIMIT = 120.0  # rad/s, control range of the velocity servos in strike mode
-STEPS = 60  # simulation steps of one strike (30 ms at 0.5 ms)
+STEPS = 66  # simulation steps of one strike (33 ms at 0.5 ms)
 READ_STEPS = 4  # the launch is read this many steps (2 ms) after the separation snapshot
 SETTLE_STEPS = 200  # steps (0.1 s) the ball settles on the tee before a strike
 CLEARANCE = 0.005  # m, minimum ball clearance of the non-head robot geoms at the stand-off
@@ -214,6 +218,7 @@ class BallGeoms:
     """
 
     bodies: np.ndarray  # (nb,) body ids whose poses are tracked
+    geoms: np.ndarray  # (ng,) geom ids, in this order
     body: np.ndarray  # (ng,) index into `bodies`
     pos: np.ndarray  # (ng, 3) geom position in its body
     rot: np.ndarray  # (ng, 3, 3) geom orientation in its body
@@ -254,6 +259,7 @@ class BallGeoms:
         names = tuple(model.geom(g).name or f"{model.body(int(model.geom_bodyid[g])).name}/geom{g}" for g in order)
         return cls(
             np.array(bodies),
+            np.array(order),
             np.array([bodies.index(int(model.geom_bodyid[g])) for g in order]),
             model.geom_pos[order].copy(),
             rot,
@@ -292,17 +298,32 @@ def geom_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_rot
     geom's exact SDF at :math:`p_i` minus the ball radius. `xp` is ``numpy`` or ``jax.numpy``.
     """
     pb = xp.einsum("...bji,...bj->...bi", body_rot, p_ball[..., None, :] - body_pos)  # ball in body frames
-    pg = xp.einsum("gji,...gj->...gi", geo.rot, pb[..., geo.body, :] - geo.pos)  # ball in geom frames
+    x, r = pb[..., geo.body, :] - geo.pos, geo.rot
+    pg = x[..., 0:1] * r[:, 0, :] + x[..., 1:2] * r[:, 1, :] + x[..., 2:3] * r[:, 2, :]  # ball in geom frames
+    return _local_distances(xp, geo, pg)
+
+
+def geom_distances_world(xp: Any, geo: BallGeoms, p_ball: Any, geom_pos: Any, geom_rot: Any) -> Any:
+    r"""`geom_distances` from the world poses of the geoms ``geo.geoms`` (MuJoCo's ``geom_xpos``,
+    ``geom_xmat``: (..., ng, 3), (..., ng, 3, 3)): :math:`p_i = R_{i}^\top (p - x_i)`."""
+    return _local_distances(xp, geo, xp.einsum("...gji,...gj->...gi", geom_rot, p_ball[..., None, :] - geom_pos))
+
+
+def _local_distances(xp: Any, geo: BallGeoms, pg: Any) -> Any:
+    """Signed distances (..., ng) of the ball's surface, given its centre pg (..., ng, 3) in each geom frame."""
     parts = [_sdf(xp, kind, pg[..., a:b, :], geo.size[a:b]) for kind, a, b in geo.groups]
     return xp.concatenate(parts, axis=-1) - geo.ball_radius
 
 
+def split_distances(xp: Any, geo: BallGeoms, d: Any) -> tuple[Any, Any]:
+    """(head distance (...,), smallest distance of any other robot geom (...,)) from distances (..., ng)."""
+    others = [i for i in range(d.shape[-1]) if i != geo.head]
+    return d[..., geo.head], xp.min(d[..., others], axis=-1)
+
+
 def snapshot_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_rot: Any) -> tuple[Any, Any]:
     """(head distance (...,), smallest distance of any other robot geom (...,)) of the position test."""
-    d = geom_distances(xp, geo, p_ball, body_pos, body_rot)
-    ng = d.shape[-1]
-    others = [i for i in range(ng) if i != geo.head]
-    return d[..., geo.head], xp.min(d[..., others], axis=-1)
+    return split_distances(xp, geo, geom_distances(xp, geo, p_ball, body_pos, body_rot))
 
 
 class RawStrike(NamedTuple):

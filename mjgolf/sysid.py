@@ -14,16 +14,16 @@ reports held-out accuracy. `forward_linear` is the least-squares forward map ``q
 
 RANSAC details (what "inlier" means here)
 -----------------------------------------
-One RANSAC run fits both joints at once with ``sklearn.linear_model.RANSACRegressor`` (a multi-output
-``LinearRegression``, which is exactly two independent least-squares fits, one per joint), so there is a
-single joint inlier mask. The residual of strike i is the scaled max-norm
+One RANSAC run fits both joints at once (a linear model ``qdot = [v, 1] B`` with B (4, 2), i.e. two
+independent least-squares fits sharing their samples), so there is a single joint inlier mask. The
+residual of strike i is the scaled max-norm
 
     rho_i = max_j |qdot_ij - a_j . v_i - b_j| / t_j,
 
 and strike i is an inlier iff rho_i <= 1, i.e. both joint residuals lie within their thresholds t_j
 (rad/s). Unless given explicitly, the thresholds come from a robust noise scale in two stages:
 
-1. RANSAC with t_j = MAD(qdot_j) (sklearn's default threshold, per joint) gives a preliminary fit;
+1. RANSAC with t_j = MAD(qdot_j) (scikit-learn's default threshold, per joint) gives a preliminary fit;
 2. sigma_j = 1.4826 * MAD(r_j) over its inliers (a consistent estimate of the Gaussian std), and the final
    RANSAC uses t_j = k * sigma_j with k = ``threshold_sigmas`` (default 3, which keeps 99.7 % of Gaussian
    inlier noise per joint).
@@ -32,25 +32,32 @@ After RANSAC the model is refined: least squares on the consensus set, re-classi
 with that model, repeated until the mask is stable (`RansacModel._refine`); ``coef`` / ``intercept`` are
 the final least-squares fit and ``inlier_mask_`` its inliers.
 
-RANSAC is capped at 10,000 trials as in the paper (``max_trials``). sklearn also stops once the chance
-of never having drawn an all-inlier 4-point sample falls below 1 - ``stop_probability``; even with
-``stop_probability = 1`` (our default) that bound is about 36 / -ln(1 - w^4) trials for inlier ratio w
-(~80 trials at w = 0.8), so the paper's full 10k are not run; `RansacModel.n_trials` is the number run.
+Each RANSAC run evaluates all ``max_trials`` = 10,000 hypotheses, as in the paper (no early stop):
+``numpy.random.default_rng(seed)`` draws 10,000 minimal samples of 4 strikes, each is solved exactly
+(``[v_s, 1] B = qdot_s``; samples whose 4 x 4 design has a condition number above 1e8, e.g. with a
+repeated strike, are skipped), and every hypothesis is scored on all strikes in float32 (about 50 M
+residual tests per run; ~0.3 s on 2 cores). The hypothesis with the most inliers wins (on
+ties, the one with the smallest sum of squared scaled residuals over its inliers), and the run's model
+is the least-squares fit on its consensus set; `RansacModel.n_trials` is the number of non-degenerate
+hypotheses scored.
 Strikes with a non-finite launch velocity (allowed for failed strikes in a `StrikeDataset`) are outliers.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import math
 import os
+import threading
 import time
 import zipfile
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import asdict, dataclass, field
-from functools import partial
 from pathlib import Path
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -60,6 +67,9 @@ from mjgolf.errors import DatasetError, MjgolfError
 FORMAT_VERSION = 1
 MAD_TO_SIGMA = 1.4826  # 1 / Phi^-1(3/4): sigma = 1.4826 MAD for Gaussian data
 DEFAULT_ITERATIONS = 40_960  # paper Sec. IV-C
+MIN_SAMPLES = 4  # RANSAC minimal sample: 3 inputs + intercept
+MAX_SAMPLE_COND = 1e8  # RANSAC skips minimal samples whose design is this ill-conditioned
+SCORE_CHUNK = 250  # RANSAC hypotheses scored per matrix product
 
 
 @runtime_checkable
@@ -179,7 +189,6 @@ class RansacModel:
     max_trials: int = 10_000
     threshold_sigmas: float = 3.0
     residual_threshold: tuple[float, float] | None = None  # rad/s per joint; None = k sigma (2 stages)
-    stop_probability: float = 1.0  # run as many trials as sklearn allows (see module docstring)
     coef: np.ndarray | None = None
     intercept: np.ndarray | None = None
     threshold: np.ndarray | None = None
@@ -188,18 +197,34 @@ class RansacModel:
     inlier_fraction: float = math.nan
     inlier_mask_: np.ndarray | None = field(default=None, repr=False)
 
-    def _ransac(self, v: np.ndarray, qdot: np.ndarray, t: np.ndarray) -> Any:
-        from sklearn.linear_model import LinearRegression, RANSACRegressor
-
-        r = RANSACRegressor(
-            LinearRegression(),
-            max_trials=self.max_trials,
-            residual_threshold=1.0,
-            loss=partial(_scaled_max_residual, scale=t),
-            stop_probability=self.stop_probability,
-            random_state=self.seed,
-        )
-        return r.fit(v, qdot)
+    def _consensus(self, v: np.ndarray, qdot: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One RANSAC run with thresholds t (2,): (least-squares B (4, 2) on the best hypothesis' consensus
+        set, that consensus set (N,) bool)."""
+        n = len(v)
+        design = np.column_stack([v, np.ones(n)])
+        rng = np.random.default_rng(self.seed)
+        idx = rng.integers(0, n, size=(self.max_trials, MIN_SAMPLES))
+        xs = design[idx]  # (T, 4, 4)
+        keep = np.linalg.cond(xs) < MAX_SAMPLE_COND  # also drops samples that repeat a strike
+        if not keep.any():
+            raise DatasetError("RANSAC: every minimal sample is degenerate (the launch velocities are collinear)")
+        sol = np.linalg.solve(xs[keep], qdot[idx[keep]])  # (T', 4, 2)
+        w = (sol / t).astype(np.float32)  # scaled: inlier iff |[v, 1] w_j - qdot_j / t_j| <= 1 for both j
+        x_t, qf = np.ascontiguousarray(design.T, np.float32), (qdot / t).astype(np.float32)
+        counts = np.empty(len(w), np.int64)
+        for s in range(0, len(w), SCORE_CHUNK):
+            r = [np.abs(w[s : s + SCORE_CHUNK, :, j] @ x_t - qf[:, j]) for j in range(2)]  # (chunk, N) each
+            counts[s : s + SCORE_CHUNK] = np.count_nonzero(np.maximum(*r) <= 1.0, axis=1)
+        self.n_trials = len(w)
+        best_rss, best_mask = np.inf, np.zeros(n, bool)
+        for k in np.flatnonzero(counts == counts.max()):  # ties: the smallest squared scaled residual
+            rho = _scaled_max_residual(qdot, design @ sol[k], t)
+            mask = rho <= 1.0
+            rss = float(np.sum(rho[mask] ** 2))
+            if rss < best_rss:
+                best_rss, best_mask = rss, mask
+        lsq, *_ = np.linalg.lstsq(design[best_mask], qdot[best_mask], rcond=None)  # refit on the consensus set
+        return lsq, best_mask
 
     def fit(self, v: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """Fit on all strikes (bad strikes become outliers); return the (N,) bool inlier mask.
@@ -217,13 +242,12 @@ class RansacModel:
             if t.shape != (2,) or not (t > 0).all():
                 raise ValueError(f"residual_threshold must be two positive numbers (rad/s), got {t}")
         else:
-            pre = self._ransac(vf, qf, np.maximum(_mad(qf), floor))  # stage 1: t_j = MAD(qdot_j)
-            res = (qf - pre.predict(vf))[pre.inlier_mask_]
+            b1, in1 = self._consensus(vf, qf, np.maximum(_mad(qf), floor))  # stage 1: t_j = MAD(qdot_j)
+            res = (qf - np.column_stack([vf, np.ones(len(vf))]) @ b1)[in1]
             t = np.maximum(self.threshold_sigmas * MAD_TO_SIGMA * _mad(res), floor)  # stage 2: t_j = k sigma_j
-        r = self._ransac(vf, qf, t)
+        _, in2 = self._consensus(vf, qf, t)
         self.threshold = t
-        self.n_trials = int(r.n_trials_)
-        inl = self._refine(vf, qf, r.inlier_mask_)
+        inl = self._refine(vf, qf, in2)
         mask = np.zeros(len(v), bool)
         mask[np.flatnonzero(finite)[inl]] = True
         self.inlier_mask_ = mask
@@ -234,7 +258,7 @@ class RansacModel:
     def _refine(self, v: np.ndarray, qdot: np.ndarray, inl: np.ndarray, max_rounds: int = 20) -> np.ndarray:
         """Least-squares refit on the consensus set, re-classify with the refit model, repeat until stable.
 
-        sklearn's ``inlier_mask_`` is the consensus of the best *minimal-sample* model, whose 4-point
+        The consensus set is that of the best *minimal-sample* model, whose 4-point
         fit is noisy; with a tight k-sigma threshold that drops a few percent of the true inliers.
         Re-classifying with the least-squares model fixes that (a local optimisation step, as in
         LO-RANSAC). Sets ``coef`` / ``intercept``; returns the final mask.
@@ -287,7 +311,6 @@ class RansacModel:
             "seed": self.seed,
             "max_trials": self.max_trials,
             "threshold_sigmas": self.threshold_sigmas,
-            "stop_probability": self.stop_probability,
             "n_trials": self.n_trials,
             "n_train": self.n_train,
             "inlier_fraction": self.inlier_fraction,
@@ -307,7 +330,6 @@ class RansacModel:
                 seed=int(d.get("seed", 0)),
                 max_trials=int(d.get("max_trials", 10_000)),
                 threshold_sigmas=float(d.get("threshold_sigmas", 3.0)),
-                stop_probability=float(d.get("stop_probability", 1.0)),
                 coef=_array(d, "coef", (2, 3), path),
                 intercept=_array(d, "intercept", (2,), path),
                 threshold=_array(d, "threshold", (2,), path),
@@ -337,6 +359,77 @@ def _mlp_forward(params: list[tuple[Any, Any]], x: Any, tanh: Callable[[Any], An
     return x @ w + b
 
 
+class _TrainerKey(NamedTuple):
+    n_pad: int  # rows of the (zero-padded) training set
+    batch: int | None  # minibatch size; None = full batch
+    iterations: int
+    hidden: tuple[int, ...]
+    lr: float
+    lr_final_ratio: float
+
+
+_TRAINERS: dict[_TrainerKey, Future] = {}
+_TRAINERS_LOCK = threading.Lock()
+_IMPORT_LOCK = threading.Lock()
+
+
+def _trainer(key: _TrainerKey) -> Callable[..., Any]:
+    """The compiled trainer for `key`, compiled once per process (thread-safe: a caller that finds it
+    being compiled by another thread waits for that compilation)."""
+    with _TRAINERS_LOCK:
+        fut, owner = _TRAINERS.get(key), False
+        if fut is None:
+            fut, owner = Future(), True
+            _TRAINERS[key] = fut
+    if owner:
+        try:
+            fut.set_result(_compile_trainer(key))
+        except BaseException as exc:
+            with _TRAINERS_LOCK:
+                del _TRAINERS[key]
+            fut.set_exception(exc)
+    return fut.result()
+
+
+def _compile_trainer(key: _TrainerKey) -> Callable[..., Any]:
+    """``train(seed, x, y, w, draws) -> (params, history, L_initial, L_final)``, ahead-of-time compiled.
+
+    x (n_pad, 3), y (n_pad, 2) standardised float32 with zero rows past the data, w (n_pad,) 1 for data
+    rows and 0 for padding (the full-batch losses are w-weighted means), draws (iterations, batch) int32
+    row indices into the data (None for full batch). The Glorot weights come from
+    ``jax.random.PRNGKey(seed)`` inside the compiled program.
+    """
+    with _IMPORT_LOCK:  # a warm-up thread may be importing them (a concurrent import can see half a module)
+        import jax
+        import jax.numpy as jnp
+        import optax
+
+    sizes = (3, *key.hidden, 2)
+    opt = optax.adam(optax.cosine_decay_schedule(key.lr, key.iterations, alpha=key.lr_final_ratio))
+
+    def loss_fn(p: Any, xb: Any, yb: Any, wb: Any = None) -> Any:
+        r = jnp.sum((_mlp_forward(p, xb, jnp.tanh) - yb) ** 2, axis=1)
+        return 0.5 * (jnp.mean(r) if wb is None else jnp.sum(wb * r) / jnp.sum(wb))
+
+    def train(seed: Any, x: Any, y: Any, w: Any, draws: Any) -> tuple[Any, Any, Any, Any]:
+        keys = jax.random.split(jax.random.PRNGKey(seed), len(sizes) - 1)
+        p0 = [(_glorot(k, a, b), jnp.zeros(b)) for k, a, b in zip(keys, sizes[:-1], sizes[1:], strict=True)]
+
+        def step(carry: Any, idx: Any) -> tuple[Any, Any]:
+            p, s = carry
+            loss, g = jax.value_and_grad(loss_fn)(p, *((x, y, w) if idx is None else (x[idx], y[idx])))
+            upd, s = opt.update(g, s, p)
+            return (optax.apply_updates(p, upd), s), loss
+
+        (p1, _), hist = jax.lax.scan(step, (p0, opt.init(p0)), draws, length=key.iterations)
+        return p1, hist, loss_fn(p0, x, y, w), loss_fn(p1, x, y, w)
+
+    f32, sds = jnp.float32, jax.ShapeDtypeStruct
+    draws = None if key.batch is None else sds((key.iterations, key.batch), jnp.int32)
+    args = (sds((), jnp.uint32), sds((key.n_pad, 3), f32), sds((key.n_pad, 2), f32), sds((key.n_pad,), f32), draws)
+    return jax.jit(train).lower(*args).compile()
+
+
 @dataclass
 class MLPModel:
     """MLP inverse model 3 -> 8 -> 8 -> 2 (tanh hidden units, linear output), in standardised units.
@@ -349,8 +442,11 @@ class MLPModel:
     batch larger than the data = full batch), all inside one ``jax.jit``-compiled ``jax.lax.scan``.
     Minibatches because a full-batch step on ~4k strikes costs ~0.15-0.4 ms on CPU (40,960 steps: 6-16 s);
     256 draws x 40,960 steps is still ~2,700 passes over 4k strikes. ``jax.random.PRNGKey(seed)`` seeds
-    the Glorot-uniform weights (biases zero) and the batch draws. Training runs in float32; the trained
-    weights are stored as float64 numpy arrays and `predict` runs in numpy (no JAX needed after training).
+    the Glorot-uniform weights (biases zero); the batch indices are drawn up front on the host with
+    ``numpy.random.default_rng(seed)`` and scanned over (drawing them inside the scan with
+    ``jax.random`` doubled the training time on CPU; the whole fit takes ~2.5 s on 2 cores). Training runs
+    in float32; the trained weights are stored as float64 numpy arrays and `predict` runs in numpy (no JAX
+    needed after training).
     """
 
     name: ClassVar[str] = "mlp"
@@ -361,6 +457,7 @@ class MLPModel:
     batch_size: int | None = 256
     lr: float = 1e-2
     lr_final_ratio: float = 1e-2
+    pad_to: int | None = None  # pad the training set to this many rows (one compiled trainer for any n <= pad_to)
     weights: list[np.ndarray] = field(default_factory=list, repr=False)  # W_0, W_1, ... (n_in, n_out)
     biases: list[np.ndarray] = field(default_factory=list, repr=False)
     x_mean: np.ndarray | None = None
@@ -377,10 +474,6 @@ class MLPModel:
         ``history[i]`` is the minibatch loss L before update i (``history[0]``: at the initial weights);
         the full-batch losses before and after are ``initial_loss`` and ``final_loss``.
         """
-        import jax
-        import jax.numpy as jnp
-        import optax
-
         v, qdot = _check_xy(v, qdot)
         if not (np.isfinite(v).all() and np.isfinite(qdot).all()):
             raise ValueError("MLP training data must be finite")
@@ -391,42 +484,31 @@ class MLPModel:
         self.x_mean, self.y_mean = v.mean(0), qdot.mean(0)
         self.x_std = np.where(v.std(0) > 1e-12, v.std(0), 1.0)
         self.y_std = np.where(qdot.std(0) > 1e-12, qdot.std(0), 1.0)
-        x = jnp.asarray((v - self.x_mean) / self.x_std, jnp.float32)
-        y = jnp.asarray((qdot - self.y_mean) / self.y_std, jnp.float32)
-
         n = len(v)
-        batch = n if self.batch_size is None or self.batch_size >= n else self.batch_size
-        sizes = (3, *self.hidden, 2)
-        key_data, *keys = jax.random.split(jax.random.PRNGKey(self.seed), len(sizes))
-        params = [(_glorot(k, a, b), jnp.zeros(b)) for k, a, b in zip(keys, sizes[:-1], sizes[1:], strict=True)]
-        schedule = optax.cosine_decay_schedule(self.lr, self.iterations, alpha=self.lr_final_ratio)
-        opt = optax.adam(schedule)
-
-        def loss_fn(p: Any, xb: Any, yb: Any) -> Any:
-            return 0.5 * jnp.mean(jnp.sum((_mlp_forward(p, xb, jnp.tanh) - yb) ** 2, axis=1))
-
-        def step(carry: Any, key: Any) -> tuple[Any, Any]:
-            p, s = carry
-            if batch == n:
-                xb, yb = x, y
-            else:
-                idx = jax.random.randint(key, (batch,), 0, n)
-                xb, yb = x[idx], y[idx]
-            loss, g = jax.value_and_grad(loss_fn)(p, xb, yb)
-            upd, s = opt.update(g, s, p)
-            return (optax.apply_updates(p, upd), s), loss
-
-        @jax.jit
-        def train(p: Any, key: Any) -> tuple[Any, Any, Any, Any]:
-            (p1, _), hist = jax.lax.scan(step, (p, opt.init(p)), jax.random.split(key, self.iterations))
-            return p1, hist, loss_fn(p, x, y), loss_fn(p1, x, y)
-
-        params, hist, initial, final = train(params, key_data)
+        n_pad = max(self.pad_to or n, n)
+        x, y, w = np.zeros((n_pad, 3), np.float32), np.zeros((n_pad, 2), np.float32), np.zeros(n_pad, np.float32)
+        x[:n], y[:n], w[:n] = (v - self.x_mean) / self.x_std, (qdot - self.y_mean) / self.y_std, 1.0
+        key = self._trainer_key(n_pad, n)
+        draws = None  # full batch: the scan has no per-step input
+        if key.batch is not None:
+            draws = np.random.default_rng(self.seed).integers(0, n, size=(self.iterations, key.batch), dtype=np.int32)
+        params, hist, initial, final = _trainer(key)(np.uint32(self.seed), x, y, w, draws)
         self.weights = [np.asarray(w, float) for w, _ in params]
         self.biases = [np.asarray(b, float) for _, b in params]
         self.initial_loss, self.final_loss = float(initial), float(final)
         self.n_train = len(v)
         return np.asarray(hist, float)
+
+    def _trainer_key(self, n_pad: int, n: int) -> _TrainerKey:
+        batch = None if self.batch_size is None or self.batch_size >= n else int(self.batch_size)
+        return _TrainerKey(n_pad, batch, self.iterations, tuple(self.hidden), self.lr, self.lr_final_ratio)
+
+    def warm_up(self, n_pad: int) -> None:
+        """Compile the trainer that `fit` uses for up to `n_pad` minibatch-trained strikes with
+        ``pad_to = n_pad`` (e.g. in a background thread while the strikes are collected). A failure
+        here is left for `fit` to raise."""
+        with contextlib.suppress(Exception):
+            _trainer(self._trainer_key(n_pad, n_pad))
 
     def predict(self, v: np.ndarray) -> np.ndarray:
         """qdot = mu_q + s_q f((v - mu_v) / s_v): (N, 3) -> (N, 2) rad/s, or (3,) -> (2,)."""
@@ -601,7 +683,7 @@ class SysidReport:
 
     ``heldout[name]`` is the error on all held-out ok strikes; ``heldout_inliers[name]`` on those held-out
     ok strikes that the fitted RANSAC thresholds classify as inliers (the strikes a model can hope to
-    reproduce). Times are wall-clock seconds and include the first import of sklearn / JAX in the process
+    reproduce). Times are wall-clock seconds and include the first import of JAX in the process
     and XLA compilation (about 1-3 s each on a 2-core CPU).
     """
 
@@ -633,6 +715,7 @@ class SysidReport:
         d["heldout"] = {k: asdict(v) for k, v in self.heldout.items()}
         d["heldout_inliers"] = {k: asdict(v) for k, v in self.heldout_inliers.items()}
         d["forward"] = self.forward.to_dict()
+        d["fit_code"] = fit_fingerprint()
         return d
 
     def summary(self) -> str:
@@ -652,6 +735,12 @@ class SysidReport:
                     f"median |e| {e.median[0]:.3g}, {e.median[1]:.3g} rad/s"
                 )
         return "\n".join(lines)
+
+
+def fit_fingerprint() -> str:
+    """Short hash of this module's source: ``sysid_report.json`` records it, so that a cached fit made by
+    other fitting code is refitted (`mjgolf.pipeline.sysid_folder`)."""
+    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
 
 
 def split_holdout(ds: StrikeDataset, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -690,7 +779,7 @@ def fit_models(
 
     train = mask & ok
     t0 = time.perf_counter()
-    mlp = MLPModel(seed=seed, iterations=iterations)
+    mlp = MLPModel(seed=seed, iterations=iterations, pad_to=len(ds))
     mlp.fit(v[train], q[train])
     t_mlp = time.perf_counter() - t0
 

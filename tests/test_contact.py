@@ -14,7 +14,8 @@ def _ball(model):
 
 
 def test_calibrated_impact_law_head_on():
-    """The canonical box-ball impact gives v_ball = (1 + e) M / (M + m) V within 1 %, at any phase.
+    """The canonical box-ball impact gives v_ball = (1 + e) M / (M + m) V within 1 %, at any phase
+    and at any head speed of 2-20 m/s (the cubic contact's restitution does not depend on speed).
 
     (Strongly damped contacts, e = 0.5, scatter with the phase; see the contact-fidelity report.)
     """
@@ -25,6 +26,24 @@ def test_calibrated_impact_law_head_on():
         for frac in (0.0, 0.37, 0.81):
             measured = contact.measure_impact(model, speed, frac * speed * 0.0005)
             assert measured == pytest.approx(e, abs=0.01 * (1 + e))
+
+
+def test_club_ball_impact_is_continuous_in_the_onset():
+    """The contact force ramps from zero at first touch: moving the onset across a step boundary
+    (the contact's first step changes) moves the exit speed by < 1e-4 of e, and over all onset
+    phases e spreads by < 2e-3 at the strike's speeds (a hard spring-damper jumps by ~6e-3)."""
+    h = 0.0005
+    sd = contact.club_ball_contact(0.98, h)
+    model = mujoco.MjModel.from_xml_string(contact._impact_xml(h, sd.solref, sd.solimp, 0.25, 0.002, 0.06))
+    for speed in (4.0, 6.4, 8.0):
+        step = speed * h
+        for n in (1, 2):
+            below = contact.measure_impact(model, speed, n * step - 1e-9)
+            above = contact.measure_impact(model, speed, n * step + 1e-9)
+            assert abs(above - below) < 1e-4
+        e = contact.impact_phases(model, speed, 24)
+        assert e.max() - e.min() < 2e-3
+        assert e.mean() == pytest.approx(0.98, abs=1e-3)
 
 
 def test_club_ball_restitution_in_the_scene():

@@ -69,8 +69,9 @@ def test_quick_run_numbers_come_from_simulation(results: dict) -> None:
             assert r["ball_speed"] == pytest.approx(r["law"] * (1 + r["speed_err"]), rel=1e-9)
             assert np.linalg.norm(r["v_ball"]) == pytest.approx(r["ball_speed"], rel=1e-9)
     # the sub-step phase changes the result (e = 0.5 has a phase-dependent restitution), so nothing is a constant
-    errs = {round(r["speed_err"], 12) for r in _records(results, "mujoco-cal", e=0.5, offset=0.0, timestep=0.0005)}
-    assert len(errs) == plan["phases"]
+    for v in plan["speeds"]:
+        recs_v = _records(results, "mujoco-cal", e=0.5, offset=0.0, timestep=0.0005, speed=v)
+        assert len({round(r["speed_err"], 12) for r in recs_v}) == plan["phases"]
     strike = results["strike"]
     mj = next(e for e in strike["engines"] if e["engine"] == "mujoco")
     assert mj["dataset"]["n"] == plan["n_dataset"] == sum(mj["dataset"]["outcomes"].values())

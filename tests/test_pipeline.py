@@ -65,3 +65,23 @@ def test_failure_classes():
     near = {"result": "long", "strike_outcome": "ok", "v0": v0, "v_launch": [3.7, 0.0, 12.6]}
     assert failure_class(near) == "inaccurate_launch"
     assert failure_class({"result": "short"}) == "inaccurate_launch"  # the oracle's misses
+
+
+def test_models_fitted_by_other_fitting_code_are_refitted(cache):
+    import json
+
+    from mjgolf import collect, pipeline
+    from mjgolf.sysid import fit_fingerprint
+
+    folder = collect.cache_dir(cache)
+    report = folder / "sysid_report.json"
+    assert json.loads(report.read_text())["fit_code"] == fit_fingerprint()
+    mtime = (folder / "mlp.npz").stat().st_mtime_ns
+    assert pipeline.sysid_folder(cache) == folder
+    assert (folder / "mlp.npz").stat().st_mtime_ns == mtime  # up to date: not refitted
+    doc = json.loads(report.read_text())
+    doc["fit_code"] = "an-older-fit"
+    report.write_text(json.dumps(doc))
+    pipeline.sysid_folder(cache)
+    assert json.loads(report.read_text())["fit_code"] == fit_fingerprint()
+    assert (folder / "mlp.npz").stat().st_mtime_ns > mtime

@@ -281,7 +281,7 @@ def test_nominal_command_follows_the_impulse_law(cfg, cpu, standoff, q_nominal):
     normal = R_world_hit(standoff.v0)[:, 2]
     assert np.degrees(np.arccos(v @ normal / np.linalg.norm(v))) < 16.0
     assert 0.004 < res.t_touch[0] < res.t_sep[0] < res.t_touch[0] + 0.005 < strike.STEPS * cfg.sim.timestep
-    assert np.linalg.norm(res.p_sep[0] - ball_start(cfg)) < 0.03  # a few mm of travel in contact
+    assert np.linalg.norm(res.p_sep[0] - ball_start(cfg)) < 0.04  # ~3 cm of travel in the ~4 ms contact
 
 
 def test_cpu_backend_is_deterministic(setup, q_nominal):
@@ -294,11 +294,12 @@ def test_cpu_backend_is_deterministic(setup, q_nominal):
 
 
 def test_noise_floor(cpu, q_nominal):
-    """Identical commands give identical launches; neighbours deviate from a line by at most the
-    contact's step-boundary jumps (about 0.05 m/s, see the strike module's notes)."""
+    """Identical commands give identical launches; the launch is continuous in the command, so
+    neighbours lie on a line and coarse lines on a parabola within 0.01 m/s (see the strike module's
+    notes)."""
     nf = strike.noise_floor(cpu.run, q_nominal, np.diag([1.0, 1.0]), n_lines=4)
     assert nf.repeat_max == 0.0
-    assert nf.neighbour_max < 0.1 and nf.coarse_rms < 0.05
+    assert nf.neighbour_max < 0.01 and nf.coarse_max < 0.01
     assert nf.n_strikes == 8 + 2 * 4 * 9
 
 
