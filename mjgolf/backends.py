@@ -5,8 +5,8 @@ the same position test (`strike.snapshot_distances`, `strike.classify`), so they
 their physics arithmetic.
 
 * `CpuBackend` (``cpu``): a persistent ``rollout.Rollout(nthread=os.cpu_count())`` with one
-  `MjData` per thread. The rollout model is the strike model plus frame sensors (world pose of every
-  geom the ball can touch, position and linear velocity of the ball), which is all that
+  `MjData` per thread. The rollout model is the strike model plus frame sensors (the ball's centre in
+  the frame of every geom it can touch, its world position and linear velocity), which is all that
   is recorded (``state`` output off). Sensors are computed in the step's forward pass, so sensor
   row k is snapshot k (time k h). The warm start is zero for every strike, so results do not depend
   on the thread a strike runs on.
@@ -82,16 +82,16 @@ def recording_model(setup: StrikeSetup) -> mujoco.MjModel:
     """The strike model plus the frame sensors the CPU backend records (see the module docstring)."""
     spec = setup.scene.spec.copy()
     geo = setup.geo
-    for g in geo.geoms:
-        for t in (
-            mujoco.mjtSensor.mjSENS_FRAMEPOS,
-            mujoco.mjtSensor.mjSENS_FRAMEXAXIS,
-            mujoco.mjtSensor.mjSENS_FRAMEYAXIS,
-            mujoco.mjtSensor.mjSENS_FRAMEZAXIS,
-        ):
-            spec.add_sensor(type=t, objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=_geom_name(spec, setup.model, int(g)))
     obj = mujoco.mjtObj.mjOBJ_XBODY  # the body frame (mjOBJ_BODY would be its inertial frame)
     ball = setup.model.body(geo.ball_body).name
+    for g in geo.geoms:  # the ball centre in each geom's frame, computed by MuJoCo in the rollout threads
+        spec.add_sensor(
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=obj,
+            objname=ball,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname=_geom_name(spec, setup.model, int(g)),
+        )
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=obj, objname=ball)
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMELINVEL, objtype=obj, objname=ball)
     return strike.strike_model(compile_spec(spec))
@@ -141,10 +141,9 @@ class CpuBackend:
             sensordata=sens,
         )
         ng = len(self.setup.geo.geoms)
-        frames = sens[..., : 12 * ng].reshape(n, STEPS, ng, 4, 3)  # position, then the x, y, z axes
-        rot = frames[..., 1:, :].swapaxes(-1, -2)  # axes as columns: MuJoCo's geom_xmat
-        p_ball, v_ball = sens[..., 12 * ng : 12 * ng + 3], sens[..., 12 * ng + 3 : 12 * ng + 6]
-        d = strike.geom_distances_world(np, self.setup.geo, p_ball, frames[..., 0, :], rot)
+        p_local = sens[..., : 3 * ng].reshape(n, STEPS, ng, 3)  # ball centre in each geom's frame
+        p_ball, v_ball = sens[..., 3 * ng : 3 * ng + 3], sens[..., 3 * ng + 3 : 3 * ng + 6]
+        d = strike.local_distances(np, self.setup.geo, p_local)
         d_head, d_other = strike.split_distances(np, self.setup.geo, d)
         return strike.classify(np, d_head, d_other, p_ball, v_ball)
 

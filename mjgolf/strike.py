@@ -300,16 +300,10 @@ def geom_distances(xp: Any, geo: BallGeoms, p_ball: Any, body_pos: Any, body_rot
     pb = xp.einsum("...bji,...bj->...bi", body_rot, p_ball[..., None, :] - body_pos)  # ball in body frames
     x, r = pb[..., geo.body, :] - geo.pos, geo.rot
     pg = x[..., 0:1] * r[:, 0, :] + x[..., 1:2] * r[:, 1, :] + x[..., 2:3] * r[:, 2, :]  # ball in geom frames
-    return _local_distances(xp, geo, pg)
+    return local_distances(xp, geo, pg)
 
 
-def geom_distances_world(xp: Any, geo: BallGeoms, p_ball: Any, geom_pos: Any, geom_rot: Any) -> Any:
-    r"""`geom_distances` from the world poses of the geoms ``geo.geoms`` (MuJoCo's ``geom_xpos``,
-    ``geom_xmat``: (..., ng, 3), (..., ng, 3, 3)): :math:`p_i = R_{i}^\top (p - x_i)`."""
-    return _local_distances(xp, geo, xp.einsum("...gji,...gj->...gi", geom_rot, p_ball[..., None, :] - geom_pos))
-
-
-def _local_distances(xp: Any, geo: BallGeoms, pg: Any) -> Any:
+def local_distances(xp: Any, geo: BallGeoms, pg: Any) -> Any:
     """Signed distances (..., ng) of the ball's surface, given its centre pg (..., ng, 3) in each geom frame."""
     parts = [_sdf(xp, kind, pg[..., a:b, :], geo.size[a:b]) for kind, a, b in geo.groups]
     return xp.concatenate(parts, axis=-1) - geo.ball_radius

@@ -444,9 +444,13 @@ class MLPModel:
     256 draws x 40,960 steps is still ~2,700 passes over 4k strikes. ``jax.random.PRNGKey(seed)`` seeds
     the Glorot-uniform weights (biases zero); the batch indices are drawn up front on the host with
     ``numpy.random.default_rng(seed)`` and scanned over (drawing them inside the scan with
-    ``jax.random`` doubled the training time on CPU; the whole fit takes ~2.5 s on 2 cores). Training runs
-    in float32; the trained weights are stored as float64 numpy arrays and `predict` runs in numpy (no JAX
-    needed after training).
+    ``jax.random`` doubled the training time on CPU). The program is compiled ahead of time for a
+    zero-padded training set of ``pad_to`` rows (`_compile_trainer`; the padding carries zero weight and
+    is never drawn, so the result equals unpadded training), once per process and shape: `warm_up`
+    compiles it before the data exist, which `mjgolf.collect` does on a spare thread while it strikes.
+    Compilation takes ~1 s and the 40,960 steps ~1.1 s on the 2-core VM. Training runs in float32; the
+    trained weights are stored as float64 numpy arrays and `predict` runs in numpy (no JAX needed after
+    training).
     """
 
     name: ClassVar[str] = "mlp"

@@ -339,8 +339,9 @@ def write_report(out_dir: Path, res: dict[str, Any], plots: list[str]) -> Path:
         table(["profile", "meaning", "parameters"],
               [[k, v["label"], v["parameters"]] for k, v in meta["profiles"].items()]),
         "",
-        "MuJoCo: `mjgolf.contact.club_ball_contact(e, h)`, a spring-damper contact whose half oscillation "
-        "lasts 6 steps, damping calibrated to e on a head-on impact at timestep h (`mujoco-cal`); "
+        "MuJoCo: `mjgolf.contact.club_ball_contact(e, h)`, a spring-damper contact whose impedance ramps "
+        "from zero at first touch (force ~ K r^3 + B r dr/dt), K set for a 10-step contact at 5 m/s, B "
+        "calibrated to e (mean over onset phases) on a head-on impact at timestep h (`mujoco-cal`); "
         "`mujoco-fixed` uses the parameters calibrated at mjgolf's 0.5 ms at every timestep. "
         "Semi-implicit Euler, as in mjgolf.",
         "",
