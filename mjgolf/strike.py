@@ -41,8 +41,9 @@ touch at 23.5 ms and are read at 31 ms); see ``meta.json`` of a dataset for the 
 Snapshot k is the state at :math:`t_k = k h` (positions and velocities that step k starts from).
 At every snapshot the *position test* `geom_distances` computes the signed distance from the
 ball's surface to every geom the ball can collide with (exact signed distance functions of the
-club-head box, capsules, cylinders and spheres, from the body poses); the same numpy/JAX code
-serves both backends, so they classify identically.
+club-head box, capsules, cylinders and spheres, `local_distances`, of the ball centre in each geom's
+frame: from the body poses in MJX and the trial simulation, from MuJoCo's frame sensors in the CPU
+rollout); the same numpy/JAX code serves both backends, so they classify identically.
 
 * touch: the first snapshot with head distance < 0 (MuJoCo's contact is active exactly then);
 * separation: the first later snapshot :math:`k_s` with head distance >= 0. The separation instant
