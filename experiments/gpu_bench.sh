@@ -9,10 +9,10 @@ OUT=${OUT:-runs/gpu}
 mkdir -p "$OUT"
 export PYTHONPATH=$PWD${PYTHONPATH:+:$PYTHONPATH} PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv | tee "$OUT/gpu.txt"
-python experiments/bench_collect.py --no-mjx-cpu --batches 1024,4096,16384,65536 2>&1 | tee "$OUT/bench_collect.md"
+python experiments/bench_collect.py --no-mjx-cpu --batches "${BATCHES:-1024,4096,16384,65536}" 2>&1 | tee "$OUT/bench_collect.md"
 for n in 6500 1000000; do
   python -m mjgolf.collect --n $n --backend mjx --no-fit --out /tmp/collect_$n 2>&1 | tail -4 | tee "$OUT/collect_$n.log"
   python -c "import json, sys; m = json.load(open(sys.argv[1])); m.pop('config'); m.pop('sampler'); json.dump(m, open(sys.argv[2], 'w'), indent=1)" \
     /tmp/collect_$n/meta.json "$OUT/collect_${n}_meta.json"
 done
-python experiments/mjx_agreement.py --n 512 --x64 2>&1 | tail -20 | tee "$OUT/mjx_agreement.md"
+python experiments/mjx_agreement.py --n 512 ${AGREE_ARGS---x64} 2>&1 | tail -20 | tee "$OUT/mjx_agreement.md"
