@@ -114,26 +114,17 @@ def bench_pybullet(setup, qdot: np.ndarray, timestep: float, repeats: int) -> li
     motors to the command, steps ``strike.STEPS * sim.timestep / timestep`` times (with the ball's gravity
     and drag, as `PbStrikeWorld` applies them) and reads the ball's velocity. Best of `repeats` timings."""
     try:
-        import pybullet as p
+        import pybullet  # noqa: F401
     except ImportError:
         return None
     from experiments.contact_fidelity.pybullet_scene import PROFILES, PbStrikeWorld, pybullet_available
 
     world = PbStrikeWorld(setup, PROFILES[PB_PROFILE], timestep)
     try:
-        c = world.c
         steps = max(int(round(strike.STEPS * setup.cfg.sim.timestep / world.h)), 1)
 
         def strikes() -> np.ndarray:
-            speed = np.empty(len(qdot))
-            for i, q in enumerate(qdot):
-                p.restoreState(world._state, physicsClientId=c)
-                world._hold(q)  # velocity motors on the striking joints, the others held
-                for _ in range(steps):
-                    world._ball_forces()
-                    p.stepSimulation(physicsClientId=c)
-                speed[i] = np.linalg.norm(p.getBaseVelocity(world.ball, physicsClientId=c)[0])
-            return speed
+            return np.array([np.linalg.norm(world.step_strike(q, steps)) for q in qdot])
 
         wall, speed = _best(strikes, repeats)
     finally:

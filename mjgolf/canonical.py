@@ -121,8 +121,6 @@ class ForwardModel:
             raise DatasetError(f"corrupt forward model {path}: {exc}") from exc
 
 
-
-
 @dataclass(frozen=True)
 class CanonicalCommand:
     qdot: np.ndarray  # (2,) rad/s

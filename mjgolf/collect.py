@@ -203,11 +203,11 @@ def _versions() -> dict[str, str | None]:
 
 
 def _start_fit_warm_up(n: int) -> None:
-    """`mjgolf.sysid.MLPModel.warm_up` for `fit_models` on n strikes, in a daemon thread (no-op without
-    the sysid dependencies). XLA compiles without the GIL, beside the GIL-free rollout threads. Started
-    after the set-up, whose imports (mink's qpsolvers probes for JAX) must not race the thread's."""
+    """`mjgolf.sysid.warm_up_fit` for n strikes, in a daemon thread (no-op without the sysid
+    dependencies). XLA compiles without the GIL, beside the GIL-free rollout threads. Started after
+    the set-up, whose imports (mink's qpsolvers probes for JAX) must not race the thread's."""
     try:
-        from mjgolf.sysid import MLPModel
+        from mjgolf.sysid import warm_up_fit
     except ImportError:
         return
     def run() -> None:
@@ -216,7 +216,7 @@ def _start_fit_warm_up(n: int) -> None:
         old = sys.getswitchinterval()
         sys.setswitchinterval(1e-4)
         try:
-            MLPModel(pad_to=n).warm_up(n)
+            warm_up_fit(n)
         finally:
             sys.setswitchinterval(old)
 

@@ -587,24 +587,13 @@ def make_setup(cfg: Config, q_standoff: np.ndarray) -> StrikeSetup:
     return StrikeSetup(cfg, scene, model, q, d.qpos.copy(), np.zeros(m0.nv), ctrl0, BallGeoms.from_model(model), act)
 
 
-def face_normal_rate(model: mujoco.MjModel, q: np.ndarray, joint: str = STRIKE_JOINTS[0]) -> float:
-    r""":math:`\kappa = n^\top J_{p,j}`: speed of the face centre (site ``club_face``) along its normal per
-    rad/s of `joint` at configuration q (the same as ``prehit.face_normal_rate``, without its imports)."""
-    d = mujoco.MjData(model)
-    d.qpos[:] = q
-    mujoco.mj_kinematics(model, d)
-    mujoco.mj_comPos(model, d)
-    jacp = np.zeros((3, model.nv))
-    site = model.site("club_face").id
-    mujoco.mj_jacSite(model, d, jacp, None, site)
-    return float(d.site_xmat[site].reshape(3, 3)[:, 2] @ jacp[:, model.jnt_dofadr[model.joint(joint).id]])
-
-
 def nominal_command(setup: StrikeSetup, v0: np.ndarray) -> np.ndarray:
     r"""Impulse-law guess of the command for launch speed |v0|: the face must move along its normal at
-    :math:`|v_0| / (1 + e)`, i.e. :math:`\dot q_7 = |v_0| / ((1 + e) \kappa)` (`face_normal_rate`, the
-    same all along joint 7's arc); joint 6 at rest."""
-    kappa = face_normal_rate(setup.scene.model, setup.q_standoff)
+    :math:`|v_0| / (1 + e)`, i.e. :math:`\dot q_7 = |v_0| / ((1 + e) \kappa)` (``prehit.face_normal_rate``,
+    the same all along joint 7's arc); joint 6 at rest."""
+    from mjgolf.prehit import face_normal_rate
+
+    kappa = face_normal_rate(setup.scene.model, setup.q_standoff, STRIKE_JOINTS[0])
     return np.array([np.linalg.norm(v0) / ((1.0 + setup.cfg.ball.restitution) * kappa), 0.0])
 
 

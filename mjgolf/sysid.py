@@ -46,7 +46,6 @@ Strikes with a non-finite launch velocity (allowed for failed strikes in a `Stri
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import math
 import os
@@ -744,7 +743,20 @@ class SysidReport:
 def fit_fingerprint() -> str:
     """Short hash of this module's source: ``sysid_report.json`` records it, so that a cached fit made by
     other fitting code is refitted (`mjgolf.pipeline.sysid_folder`)."""
-    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
+    from mjgolf.strike import file_hash
+
+    return file_hash(__file__)
+
+
+def _fit_mlp_model(n_strikes: int, seed: int = 0, iterations: int = DEFAULT_ITERATIONS) -> MLPModel:
+    """The MLP that `fit_models` trains for a dataset of `n_strikes` strikes (padded to that many rows)."""
+    return MLPModel(seed=seed, iterations=iterations, pad_to=n_strikes)
+
+
+def warm_up_fit(n_strikes: int, iterations: int = DEFAULT_ITERATIONS) -> None:
+    """Compile the MLP trainer that `fit_models` will use on a dataset of `n_strikes` strikes
+    (`MLPModel.warm_up`), e.g. on a spare thread while the strikes are collected."""
+    _fit_mlp_model(n_strikes, iterations=iterations).warm_up(n_strikes)
 
 
 def split_holdout(ds: StrikeDataset, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -783,7 +795,7 @@ def fit_models(
 
     train = mask & ok
     t0 = time.perf_counter()
-    mlp = MLPModel(seed=seed, iterations=iterations, pad_to=len(ds))
+    mlp = _fit_mlp_model(len(ds), seed, iterations)
     mlp.fit(v[train], q[train])
     t_mlp = time.perf_counter() - t0
 

@@ -447,6 +447,20 @@ class PbStrikeWorld:
             self.c = None
 
     # -- strikes
+    def step_strike(self, qdot: np.ndarray, n_steps: int | None = None) -> np.ndarray:
+        """One strike stepped without recording (for timing): restore the saved state, set the motors to
+        `qdot`, take `n_steps` steps (default ``self.n_steps``) with the ball's gravity and drag; return
+        the ball's final velocity (3,)."""
+        import pybullet as p
+
+        c = self.c
+        p.restoreState(self._state, physicsClientId=c)
+        self._hold(qdot)  # velocity motors on the striking joints, the others held
+        for _ in range(self.n_steps if n_steps is None else n_steps):
+            self._ball_forces()
+            p.stepSimulation(physicsClientId=c)
+        return np.array(p.getBaseVelocity(self.ball, physicsClientId=c)[0])
+
     def snapshots(self, qdot: np.ndarray, dq0: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """One strike: body positions (T, nb, 3) and wxyz quats (T, nb, 4) of ``geo.bodies``, ball position
         and velocity (T, 3), and whether the ball had a contact force from the club link / any other

@@ -290,15 +290,10 @@ def rollout_rate(ctx: StrikeContext, qdot: np.ndarray, nthread: int) -> dict[str
 
 def pybullet_step_rate(world: Any, qdot: np.ndarray, reps: int = 10) -> dict[str, float]:
     """Serial steps/s of PyBullet stepping the strike (stepSimulation only) and strikes/s with recording."""
-    import pybullet as p
 
     def go() -> None:
         for _ in range(reps):
-            p.restoreState(world._state, physicsClientId=world.c)
-            world._hold(qdot)
-            for _ in range(world.n_steps):
-                world._ball_forces()
-                p.stepSimulation(physicsClientId=world.c)
+            world.step_strike(qdot)
 
     t_step = _best_time(go)
     t_rec = _best_time(lambda: world.run(np.tile(qdot, (reps, 1))))
