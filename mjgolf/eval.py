@@ -26,7 +26,10 @@ of the trials with index < K (`mjgolf.video`; in the worker processes with ``--j
 
 ``--resume`` completes an existing folder without redoing finished trials. Options not given on
 the command line are taken from the folder's ``config.json``; options that are given must agree
-with it (config, the set of methods, seed and holes), else the run is refused. Every stored record
+with it (config, the set of methods, seed and holes), else the run is refused. ``--resume --extend
+--n N`` grows a run of seeded holes to N holes: `mjgolf.holes.sample_holes` gives the same first rows
+for every n, so the finished trials are the first trials of the larger run and only the new holes
+run (``holes.csv`` and ``config.json`` are rewritten for N). Every stored record
 is validated (`TrialRecord.from_json`); an invalid one is refused with its line number, and only a
 torn last line (an interrupted write) is dropped.
 
@@ -115,6 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: os.cpu_count(); 1: in-process)")
     ap.add_argument("--resume", action="store_true", help="complete the existing run folder given by --out")
     ap.add_argument(
+        "--extend",
+        action="store_true",
+        help="with --resume and a larger --n: add holes to a seeded run (its holes stay the first rows)",
+    )
+    ap.add_argument(
         "--video",
         type=int,
         default=0,
@@ -168,6 +176,8 @@ def _check_new_folder(out: Path) -> None:
 def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPlan:
     """Resolve the arguments (and, with --resume, the stored run) into a validated `RunPlan`; writes nothing."""
     stored: dict[str, Any] | None = None
+    if getattr(args, "extend", False) and not args.resume:
+        raise ConfigError("--extend needs --resume (it grows an existing run folder)")
     if args.resume:
         if args.out is None:
             raise RunFolderError("--resume needs --out DIR, the run folder to complete")
@@ -239,7 +249,7 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
     }
     plan = RunPlan(out, cfg, methods, holes, seed, bool(args.resume), int(jobs), run_args, video, world_cfg, mismatch)
     if stored is not None:
-        check_resumable(plan, stored)
+        check_resumable(plan, stored, extend=bool(getattr(args, "extend", False)))
     return plan
 
 
@@ -342,6 +352,14 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
             "argv": sys.argv[1:],
             "mjgolf_version": __version__,
         }
+        write_holes_csv(out / "holes.csv", plan.holes)
+        write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
+    elif len(read_holes_csv(out / "holes.csv", plan.cfg)) < len(plan.holes):  # --extend (checked in plan_run)
+        meta = _load_json(out / "config.json")
+        meta["run"]["n"] = len(plan.holes)
+        meta.setdefault("extended", []).append(
+            {"n": len(plan.holes), "utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
+        )
         write_holes_csv(out / "holes.csv", plan.holes)
         write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
     done = read_results(plan)

@@ -48,7 +48,12 @@ class RunPlan:
         return [(m, i) for m in self.methods for i in range(len(self.holes))]
 
 
-def check_resumable(plan: RunPlan, stored: dict[str, Any]) -> None:
+def check_resumable(plan: RunPlan, stored: dict[str, Any], extend: bool = False) -> None:
+    """Refuse (`RunFolderError`, one line) a resume whose options differ from the stored run's.
+
+    With `extend`, the requested holes may be more than the stored ones if the stored run drew seeded
+    holes (no holes file) and they are the first rows of the requested ones.
+    """
     out = plan.out
     diffs = []
     want = json.loads(plan.cfg.to_json())
@@ -80,7 +85,12 @@ def check_resumable(plan: RunPlan, stored: dict[str, Any]) -> None:
     if stored_holes is not None and not (
         stored_holes.shape == plan.holes.shape and np.array_equal(stored_holes, plan.holes)
     ):
-        diffs.append(f"holes (stored {len(stored_holes)} in holes.csv, requested {len(plan.holes)} that differ)")
+        n_old, n_new = len(stored_holes), len(plan.holes)
+        grows = n_new > n_old and np.array_equal(stored_holes, plan.holes[:n_old])
+        seeded = run_meta.get("holes_file") is None and plan.run_args.get("holes_file") is None
+        if not (extend and grows and seeded):
+            hint = "; --extend adds holes to a seeded run" if grows and seeded and not extend else ""
+            diffs.append(f"holes (stored {n_old} in holes.csv, requested {n_new} that differ{hint})")
     if diffs:
         raise RunFolderError(
             f"cannot resume {out}: the requested run differs from the stored one in "

@@ -352,6 +352,42 @@ def test_cli_resume_refuses_changed_holes(full_run: Path, tmp_path: Path) -> Non
     assert proc.returncode == 2 and "holes" in proc.stderr
 
 
+def test_cli_resume_extend_grows_a_seeded_run(full_run: Path, tmp_path: Path) -> None:
+    """A 2-hole run grown with --resume --extend --n 4 keeps its 2 trials verbatim and ends with the
+    summary of the uninterrupted 4-hole run; without --extend the larger --n is refused."""
+    run = tmp_path / "run"
+    shutil.copytree(full_run, run)
+    keep = [x for x in read_lines(run / "results.jsonl") if json.loads(x)["index"] < 2]
+    (run / "results.jsonl").write_text("\n".join(keep) + "\n")
+    write_holes_csv(run / "holes.csv", read_holes_csv(full_run / "holes.csv", get_preset("paper"))[:2])
+    meta = json.loads((run / "config.json").read_text())
+    meta["run"]["n"] = 2
+    (run / "config.json").write_text(json.dumps(meta))
+    (run / "summary.json").unlink()
+    proc = run_cli("--resume", "--out", str(run), "--jobs", "1", "--n", "4")
+    assert proc.returncode == 2 and "--extend" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert read_lines(run / "results.jsonl") == keep
+    proc = run_cli("--resume", "--extend", "--out", str(run), "--jobs", "1", "--n", "4")
+    assert proc.returncode == 0, proc.stderr
+    new = read_lines(run / "results.jsonl")
+    assert new[:2] == keep and {json.loads(x)["index"] for x in new} == {0, 1, 2, 3}
+    assert load_summary(run) == load_summary(full_run)
+    assert json.loads((run / "config.json").read_text())["run"]["n"] == 4
+    paper = get_preset("paper")
+    assert np.array_equal(read_holes_csv(run / "holes.csv", paper), read_holes_csv(full_run / "holes.csv", paper))
+
+
+def test_cli_extend_is_refused_without_resume_or_for_a_holes_file(full_run: Path, tmp_path: Path) -> None:
+    proc = run_cli("--extend", "--method", "oracle", "--n", "2", "--out", str(tmp_path / "x"))
+    assert proc.returncode == 2 and "--extend needs --resume" in proc.stderr and not (tmp_path / "x").exists()
+    write_holes_csv(tmp_path / "two.csv", sample_holes(get_preset("paper"), 2, 0))  # the seed-0 holes, from a file
+    run = tmp_path / "run"
+    proc = run_cli("--method", "oracle", "--holes", str(tmp_path / "two.csv"), "--jobs", "1", "--out", str(run))
+    assert proc.returncode == 0, proc.stderr
+    proc = run_cli("--resume", "--extend", "--out", str(run), "--jobs", "1", "--n", "4")
+    assert proc.returncode == 2 and "holes" in proc.stderr and len(read_lines(run / "results.jsonl")) == 2
+
+
 def test_cli_sigterm_then_resume_with_two_jobs(full_run: Path, tmp_path: Path) -> None:
     """A real interruption (SIGTERM while trials run on 2 worker processes), then --resume with 2 jobs
     gives the summary of the uninterrupted in-process run."""

@@ -11,7 +11,7 @@ from mjgolf import catch, reach, strike
 from mjgolf.config import get_preset
 from mjgolf.dataset import OK, StrikeDataset
 from mjgolf.errors import DatasetError
-from mjgolf.methods import METHODS, get_method, resolve
+from mjgolf.methods import METHODS, get_method, local, resolve
 from mjgolf.scene import ball_start
 from mjgolf.shoot import Shooter
 from mjgolf.strike import CpuBackend
@@ -57,6 +57,25 @@ def test_local_model_inverts_a_smooth_map():
     cmd = model.invert(target)
     np.testing.assert_allclose(cmd.qdot, q_true, atol=2e-3)
     np.testing.assert_allclose(Rz(cmd.psi) @ _synthetic(cmd.qdot[None])[0], target, atol=1e-4)
+
+
+def test_local_forward_is_the_inversions_prediction():
+    """The practice swings' forward model on regulation reproduces the local inversion: at the inverted
+    command it predicts the target launch, and its finite-difference Jacobian matches the true map's."""
+    rng = np.random.default_rng(5)
+    q = rng.uniform([-60, -8], [-40, -2], size=(3000, 2))
+    model = LocalStrikeModel(q, _synthetic(q), np.column_stack([0.01 * q, np.full(len(q), 0.41)]))
+    target = Rz(-0.2) @ _synthetic(np.array([[-52.1, -5.6]]))[0]
+    cmd = model.invert(target)
+    f = local.local_forward(model, target, cmd.psi)
+    np.testing.assert_allclose(f(cmd.qdot), target, atol=1e-4)
+    for k in range(2):
+        dq = np.zeros(2)
+        dq[k] = 0.05
+        jac_f = (f(cmd.qdot + dq) - f(cmd.qdot - dq)) / 0.1
+        jac_true = Rz(cmd.psi) @ (_synthetic((cmd.qdot + dq)[None])[0] - _synthetic((cmd.qdot - dq)[None])[0]) / 0.1
+        np.testing.assert_allclose(jac_f, jac_true, atol=2e-3)
+    assert not np.allclose(local.local_forward(model, target, cmd.psi + 0.1)(cmd.qdot), target, atol=1e-2)
 
 
 def test_regulation_court_launch_is_realised_within_the_cup_tolerance():
@@ -105,3 +124,6 @@ def test_best_is_local_yaw_on_regulation_only() -> None:
     assert resolve("best", "paper") == "forward+yaw"
     assert get_method("best", "regulation") is METHODS["local+yaw"]
     assert resolve("ransac", "regulation") == "ransac"
+    # the practice loop follows best: on local+yaw (regulation), on forward+yaw (paper)
+    assert get_method("best+practice", "regulation") is METHODS["local+yaw+practice"]
+    assert resolve("best+practice", "paper") == "forward+yaw+practice"

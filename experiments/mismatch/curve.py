@@ -7,7 +7,8 @@ Example (from the repo root)::
         --sens-methods best,best+practice --sens-n 10 --docs docs/results/mismatch
 
 Curve: one ``mjgolf.eval`` run per level in ``OUT/level-<LEVEL>`` (``--mismatch LEVEL``, the same holes
-and seed for every method and level; an existing folder is completed with ``--resume``). Sensitivity:
+and seed for every method and level; an existing folder is completed, and grown to ``--n`` holes, with
+``--resume --extend``). Sensitivity:
 every point of `mjgolf.sensitivity.sensitivity_grid` (one parameter moved by a multiple of its realistic size,
 the rest nominal), on the first ``--sens-n`` holes, each trial's noise stream seeded by its hole;
 records in ``OUT/sensitivity/results.jsonl`` (resumable). Writes ``curve.png``, ``curve.md``,
@@ -55,8 +56,8 @@ def run_levels(args: argparse.Namespace, methods: Sequence[str], levels: Sequenc
                 out[level] = read_run(folder)
             continue
         common = ["--jobs", str(args.jobs), "--out", str(folder)]
-        if (folder / "config.json").is_file():
-            argv = ["--resume", *common]
+        if (folder / "config.json").is_file():  # complete it, grown to --n holes if it has fewer
+            argv = ["--resume", "--extend", "--n", str(args.n), *common]
         else:
             argv = ["--preset", args.preset, "--method", ",".join(methods), "--n", str(args.n)]
             argv += ["--seed", str(args.seed), "--mismatch", level, *common]

@@ -47,7 +47,8 @@ ALIASES: dict[str, str] = {
     "best+practice": "forward+yaw+practice",  # best with up to 3 practice swings (mjgolf.methods.practice)
     "best+dr": "forward+yaw+dr",  # best with the forward model fitted under domain randomisation (methods.robust)
 }
-PRESET_ALIASES: dict[str, dict[str, str]] = {"regulation": {"best": "local+yaw"}}  # preset -> its own aliases
+# preset -> its own aliases; on regulation, best+practice is the practice loop on local+yaw
+PRESET_ALIASES: dict[str, dict[str, str]] = {"regulation": {"best": "local+yaw", "best+practice": "local+yaw+practice"}}
 # robot.limits=datasheet: only these methods exist (the paper's strikes break the datasheet 21-fold, see
 # experiments/datasheet/paper_strike.py), and `best` is the whole-arm swing
 DATASHEET_METHODS = ("oracle", "swing", "swing-nominal")

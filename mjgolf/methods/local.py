@@ -13,17 +13,21 @@ inverted in the yaw frame (issue 14, docs/regulation.md).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from mjgolf.methods.base import Plan, TrialContext, models_for, robot_method, vec
 from mjgolf.methods.yaw import yawed_plan
+from mjgolf.reach import yaw_invariants
 from mjgolf.record import PlanInfo
 from mjgolf.scene import ball_start
 from mjgolf.shoot import Shooter
 from mjgolf.strike import Standoff
+from mjgolf.sysid import Rz
 from mjgolf.sysid.local import LocalStrikeModel
 
-__all__ = ["METHOD", "ROUNDS", "plan", "plan_local"]
+__all__ = ["METHOD", "ROUNDS", "forward_for", "local_forward", "plan", "plan_local"]
 
 ROUNDS = 3  # re-solves of the shot from the predicted launch point
 
@@ -47,6 +51,25 @@ def plan_local(
 def plan(ctx: TrialContext) -> Plan:
     models = models_for(ctx.cfg)
     return plan_local(ctx.shooter, ball_start(ctx.cfg), ctx.scene.hole_pos, models.local, models.standoff)
+
+
+def local_forward(model: LocalStrikeModel, v0: np.ndarray, psi: float) -> Callable[[np.ndarray], np.ndarray]:
+    r"""The launch :math:`u \mapsto R_z(\psi)\, v_{fit}(u)` (world frame) of the strike command u (2,) from the
+    pose turned by `psi`, where :math:`v_{fit}` is `model`'s local quadratic fitted around the launch `v0`."""
+    fit = model.fit_near(yaw_invariants(np.asarray(v0, float)))
+    rot = Rz(float(psi))
+
+    def f(u: np.ndarray) -> np.ndarray:
+        return rot @ fit.predict(np.asarray(u, float)[:2])[:3]
+
+    return f
+
+
+def forward_for(ctx: TrialContext, plan: Plan) -> Callable[[np.ndarray], np.ndarray]:
+    """The practice swings' forward model (`mjgolf.methods.practice`): `local_forward` around the plan's
+    launch, with the plan's yaw."""
+    psi = float(plan.info.psi) if plan.info is not None and plan.info.psi is not None else 0.0
+    return local_forward(models_for(ctx.cfg).local, plan.v0, psi)
 
 
 METHOD = robot_method("local+yaw", plan, "Local quadratic on the court-band dataset, yaw frame.")

@@ -9,8 +9,11 @@ forward model, Broyden updates of its Jacobian error). The real stroke then uses
 
 Only the two strike-joint rates are corrected; the yaw :math:`\psi` of the pose (already executed) stays.
 The error is measured in the shot frame (x along the shot's azimuth, y across, z up) with the weights
-`WEIGHT`: the launch tolerances along, across and vertical (m/s) that keep an 8 m shot in the cup's
-catch region, so a unit weighted error is about the edge of success; the loop stops at `TOL`.
+`WEIGHTS` of the preset: the launch tolerances along, across and vertical (m/s) that keep an 8 m shot
+in the cup's catch region, so a unit weighted error is about the edge of success; the loop stops at
+`TOL`. On ``regulation`` the tolerances are the cup's measured catch region (docs/regulation.md,
+section 2: 0.022 / 0.020 / 0.094 m/s), eight times tighter than the funnel's; they are of the order of
+the tracker's own noise (about 7 mm/s a component), so the loop there mostly uses all `K_MAX` swings.
 
 Generic over the base: a base needs its plan function and a *forward* callable
 ``forward_for(ctx, plan) -> (u -> v)``, the predicted world launch velocity of the strike command u
@@ -28,6 +31,7 @@ from collections.abc import Callable
 import numpy as np
 
 from mjgolf import practice, strike, world
+from mjgolf.methods import local
 from mjgolf.methods.base import Method, Plan, TrialContext, models_for, robot_method, vec
 from mjgolf.methods.forward import plan as forward_plan
 from mjgolf.methods.yaw import plan as yaw_plan
@@ -35,7 +39,10 @@ from mjgolf.record import PracticeInfo, PracticeSwingInfo
 from mjgolf.sysid import Rz
 
 K_MAX = 3  # practice swings at most
-WEIGHT = (1 / 0.18, 1 / 0.09, 1 / 0.76)  # 1 / (m/s) along, across, vertical in the shot frame
+# 1 / (m/s) along, across, vertical in the shot frame, per preset (the paper's funnel; the regulation cup,
+# docs/regulation.md section 2); a preset not named here uses the paper's
+WEIGHTS = {"paper": (1 / 0.18, 1 / 0.09, 1 / 0.76), "regulation": (1 / 0.022, 1 / 0.020, 1 / 0.094)}
+WEIGHT = WEIGHTS["paper"]
 TOL = 0.25  # stop once |W (v_obs - v0)| is below this
 SCALE = (1.0, 1.0)  # rad/s, the command's scale in the trust region
 RADIUS = 3.0  # initial trust radius in scaled units (rad/s)
@@ -90,7 +97,7 @@ def practice_adjust(
             k_max=k_max,
             tol=TOL,
             scale=np.asarray(SCALE),
-            weight=np.asarray(WEIGHT),
+            weight=np.asarray(WEIGHTS.get(ctx.cfg.name, WEIGHT)),
             radius=RADIUS,
         )
         history = tuple(
@@ -123,4 +130,5 @@ def practice_method(base: str, plan_fn: Callable[[TrialContext], Plan], forward_
 METHODS: tuple[Method, ...] = (
     practice_method("forward+yaw", forward_plan, yaw_forward),
     practice_method("ransac+yaw", yaw_plan, yaw_forward),
+    practice_method("local+yaw", local.plan, local.forward_for),
 )
