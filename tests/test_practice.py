@@ -275,3 +275,22 @@ def test_practice_strike_observes_and_leaves_the_real_data(setup):
     assert obs.estimate is not None and obs.frames is not None
     err = obs.estimate.v - obs.result.v_ball[0]
     assert np.all(np.abs(err) < 4 * obs.estimate.v_std + 1e-3), (err, obs.estimate.v_std)
+
+
+def test_practice_settings_per_preset():
+    """The paper's practice loop is the accepted one (3 swings, the funnel's weights, 0.1 s of tracking);
+    regulation weighs by the cup's catch region and tracks long enough to resolve it."""
+    from mjgolf.methods.practice import K_MAX, practice_settings
+
+    paper, reg = practice_settings("paper"), practice_settings("regulation")
+    assert paper == (K_MAX, (1 / 0.18, 1 / 0.09, 1 / 0.76), practice.TRACK_FRAMES) and K_MAX == 3
+    assert practice_settings("no-such-preset") == paper
+    assert reg.k_max == 5 and reg.weight == (1 / 0.022, 1 / 0.020, 1 / 0.094)
+
+    def v_std(frames: int) -> float:  # the tracker's velocity std per component, m/s
+        t = (0.5 + np.arange(frames)) / practice.TRACK_RATE
+        return float(np.sqrt(practice.predicted_cov(t, 0.0, 0.1)[3, 3]))
+
+    assert v_std(paper.frames) < 0.1 / max(paper.weight)  # 7 mm/s: a tenth of the funnel's 0.09 m/s ...
+    assert v_std(paper.frames) > 0.25 / max(reg.weight)  # ... too coarse for the cup's 0.020 m/s
+    assert v_std(reg.frames) < 0.1 / max(reg.weight)  # 1.8 mm/s

@@ -61,13 +61,14 @@ def test_local_model_inverts_a_smooth_map():
 
 def test_local_forward_is_the_inversions_prediction():
     """The practice swings' forward model on regulation reproduces the local inversion: at the inverted
-    command it predicts the target launch, and its finite-difference Jacobian matches the true map's."""
+    command it predicts the target launch, its Jacobian is the true map's, and it is linear (a step of
+    0.3 rad/s, thirty times the fit's wrist spread, moves it by exactly the tangent)."""
     rng = np.random.default_rng(5)
     q = rng.uniform([-60, -8], [-40, -2], size=(3000, 2))
     model = LocalStrikeModel(q, _synthetic(q), np.column_stack([0.01 * q, np.full(len(q), 0.41)]))
     target = Rz(-0.2) @ _synthetic(np.array([[-52.1, -5.6]]))[0]
     cmd = model.invert(target)
-    f = local.local_forward(model, target, cmd.psi)
+    f = local.local_forward(model, target, cmd.psi, cmd.qdot)
     np.testing.assert_allclose(f(cmd.qdot), target, atol=1e-4)
     for k in range(2):
         dq = np.zeros(2)
@@ -75,7 +76,8 @@ def test_local_forward_is_the_inversions_prediction():
         jac_f = (f(cmd.qdot + dq) - f(cmd.qdot - dq)) / 0.1
         jac_true = Rz(cmd.psi) @ (_synthetic((cmd.qdot + dq)[None])[0] - _synthetic((cmd.qdot - dq)[None])[0]) / 0.1
         np.testing.assert_allclose(jac_f, jac_true, atol=2e-3)
-    assert not np.allclose(local.local_forward(model, target, cmd.psi + 0.1)(cmd.qdot), target, atol=1e-2)
+        np.testing.assert_allclose(f(cmd.qdot + 6 * dq) - f(cmd.qdot), 0.3 * jac_f, atol=1e-9)
+    assert not np.allclose(local.local_forward(model, target, cmd.psi + 0.1, cmd.qdot)(cmd.qdot), target, atol=1e-2)
 
 
 def test_regulation_court_launch_is_realised_within_the_cup_tolerance():

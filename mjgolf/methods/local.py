@@ -53,14 +53,25 @@ def plan(ctx: TrialContext) -> Plan:
     return plan_local(ctx.shooter, ball_start(ctx.cfg), ctx.scene.hole_pos, models.local, models.standoff)
 
 
-def local_forward(model: LocalStrikeModel, v0: np.ndarray, psi: float) -> Callable[[np.ndarray], np.ndarray]:
-    r"""The launch :math:`u \mapsto R_z(\psi)\, v_{fit}(u)` (world frame) of the strike command u (2,) from the
-    pose turned by `psi`, where :math:`v_{fit}` is `model`'s local quadratic fitted around the launch `v0`."""
+def local_forward(
+    model: LocalStrikeModel, v0: np.ndarray, psi: float, qdot: np.ndarray
+) -> Callable[[np.ndarray], np.ndarray]:
+    r"""The launch of the strike command u (2,) from the pose turned by `psi`, linearised at the plan's
+    command :math:`\dot q` (world frame):
+
+    .. math:: v(u) = R_z(\psi)\, [v_{fit}(\dot q) + J_{fit}(\dot q)\, (u - \dot q)],
+
+    with `model`'s local quadratic fitted around the launch `v0`. The quadratic holds only within its
+    neighbourhood (about 0.04 m/s of launch, 0.01 rad/s on the wrist joint); a practice correction
+    moves the launch by up to a few tenths of a m/s, where the quadratic's curvature extrapolates
+    wildly, so the practice loop gets its tangent and learns the rest (Broyden)."""
     fit = model.fit_near(yaw_invariants(np.asarray(v0, float)))
     rot = Rz(float(psi))
+    q_ref = np.asarray(qdot, float)[:2].copy()
+    v_ref, jac = fit.predict(q_ref)[:3], fit.jacobian(q_ref)[:3]
 
     def f(u: np.ndarray) -> np.ndarray:
-        return rot @ fit.predict(np.asarray(u, float)[:2])[:3]
+        return rot @ (v_ref + jac @ (np.asarray(u, float)[:2] - q_ref))
 
     return f
 
@@ -69,7 +80,7 @@ def forward_for(ctx: TrialContext, plan: Plan) -> Callable[[np.ndarray], np.ndar
     """The practice swings' forward model (`mjgolf.methods.practice`): `local_forward` around the plan's
     launch, with the plan's yaw."""
     psi = float(plan.info.psi) if plan.info is not None and plan.info.psi is not None else 0.0
-    return local_forward(models_for(ctx.cfg).local, plan.v0, psi)
+    return local_forward(models_for(ctx.cfg).local, plan.v0, psi, np.asarray(plan.qdot, float))
 
 
 METHOD = robot_method("local+yaw", plan, "Local quadratic on the court-band dataset, yaw frame.")

@@ -1,4 +1,5 @@
-r"""``+practice`` methods: up to `K_MAX` practice swings in the trial's own world before the real stroke.
+r"""``+practice`` methods: up to `K_MAX` practice swings (five on ``regulation``, `SETTINGS`) in the trial's
+own world before the real stroke.
 
 A practice method wraps a base robot method: the base's plan (shot, pre-hit pose, command) is executed
 up to the settled stand-off, then (`practice_adjust`) the robot makes practice strikes in a copy of the
@@ -8,25 +9,34 @@ corrects the command with `mjgolf.practice.practice_loop` (bias update plus Gaus
 forward model, Broyden updates of its Jacobian error). The real stroke then uses the corrected command.
 
 Only the two strike-joint rates are corrected; the yaw :math:`\psi` of the pose (already executed) stays.
-The error is measured in the shot frame (x along the shot's azimuth, y across, z up) with the weights
-`WEIGHTS` of the preset: the launch tolerances along, across and vertical (m/s) that keep an 8 m shot
-in the cup's catch region, so a unit weighted error is about the edge of success; the loop stops at
-`TOL`. On ``regulation`` the tolerances are the cup's measured catch region (docs/regulation.md,
-section 2: 0.022 / 0.020 / 0.094 m/s), eight times tighter than the funnel's; they are of the order of
-the tracker's own noise (about 7 mm/s a component), so the loop there mostly uses all `K_MAX` swings.
+The error is measured in the shot frame (x along the shot's azimuth, y across, z up) with the
+`weight` of the preset's `PracticeSettings` (`SETTINGS`): the launch tolerances along, across and
+vertical (m/s) that keep an 8 m shot in the cup's catch region, so a unit weighted error is about the
+edge of success; the loop stops at `TOL`.
+
+On ``regulation`` the tolerances are the cup's measured catch region (docs/regulation.md, section 2:
+0.022 / 0.020 / 0.094 m/s), eight times tighter than the funnel's and of the order of the tracker's
+noise over 0.1 s of flight (about 7 mm/s a component), so there the tracker watches 0.25 s of flight
+(1.8 mm/s). The world's strike gain differs from the model's by 20-50 % there (the 46 g ball's strike
+moves the launch by about 4.7 m/s per rad/s of the wrist), and three Broyden swings leave about one
+hole in six outside the cup's region (a linear model of it with a 25 % gain error), so ``regulation``
+allows five swings; the paper's funnel keeps three, its acceptance limit. Neither can beat the
+strike's own scatter: the joint-sensor noise acts through the servo loop in every strike (launch std
+about 0.012 m/s along at ``mild``, 0.062 m/s at ``realistic`` for the regulation ball;
+experiments/mismatch/repeatability.py).
 
 Generic over the base: a base needs its plan function and a *forward* callable
 ``forward_for(ctx, plan) -> (u -> v)``, the predicted world launch velocity of the strike command u
 (2,) from the plan's pose. `yaw_forward` serves every method that strikes from the nominal pose
-turned by ``plan.info.psi`` (``forward+yaw``, ``ransac+yaw``). Adding another base, e.g. ``local+yaw``
-(`mjgolf.methods.local`), is two lines: give it a ``forward_for`` (the local strike model's prediction)
-and append ``practice_method("local+yaw", local.plan, local.forward_for)`` to `METHODS` here (it is
-registered in `mjgolf.methods` through this tuple).
+turned by ``plan.info.psi`` (``forward+yaw``, ``ransac+yaw``); `mjgolf.methods.local.forward_for` (the
+local quadratic's tangent at the plan) serves ``local+yaw``, ``best`` on ``regulation``. A new base is
+one line in `METHODS` here (registered in `mjgolf.methods` through this tuple).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -38,11 +48,35 @@ from mjgolf.methods.yaw import plan as yaw_plan
 from mjgolf.record import PracticeInfo, PracticeSwingInfo
 from mjgolf.sysid import Rz
 
-K_MAX = 3  # practice swings at most
-# 1 / (m/s) along, across, vertical in the shot frame, per preset (the paper's funnel; the regulation cup,
-# docs/regulation.md section 2); a preset not named here uses the paper's
-WEIGHTS = {"paper": (1 / 0.18, 1 / 0.09, 1 / 0.76), "regulation": (1 / 0.022, 1 / 0.020, 1 / 0.094)}
-WEIGHT = WEIGHTS["paper"]
+K_MAX = 3  # practice swings at most (the paper preset, issue 16's acceptance)
+
+
+class PracticeSettings(NamedTuple):
+    """What a preset's practice loop uses: at most `k_max` swings, the launch-error `weight` (1 / (m/s)
+    along, across, vertical in the shot frame) and the tracker's `frames` (at 240 Hz)."""
+
+    k_max: int
+    weight: tuple[float, float, float]
+    frames: int
+
+
+# the paper's funnel: its catch region's launch tolerances (0.18 / 0.09 / 0.76 m/s) and 0.1 s of tracking
+# (7 mm/s a component). The regulation cup: its measured catch region (docs/regulation.md, section 2:
+# 0.022 / 0.020 / 0.094 m/s); 0.25 s of tracking, about 3 m of the flight (1.8 mm/s,
+# `mjgolf.practice.predicted_cov`; the longer window's bias from the world's drag, 5 % at `realistic`, is
+# about 2 mm/s horizontally and 7 mm/s vertically); five swings (see the module docstring)
+SETTINGS = {
+    "paper": PracticeSettings(K_MAX, (1 / 0.18, 1 / 0.09, 1 / 0.76), practice.TRACK_FRAMES),
+    "regulation": PracticeSettings(5, (1 / 0.022, 1 / 0.020, 1 / 0.094), 60),
+}
+WEIGHT = SETTINGS["paper"].weight
+
+
+def practice_settings(preset: str) -> PracticeSettings:
+    """The practice settings of `preset`; a preset not in `SETTINGS` uses the paper's."""
+    return SETTINGS.get(preset, SETTINGS["paper"])
+
+
 TOL = 0.25  # stop once |W (v_obs - v0)| is below this
 SCALE = (1.0, 1.0)  # rad/s, the command's scale in the trust region
 RADIUS = 3.0  # initial trust radius in scaled units (rad/s)
@@ -65,7 +99,7 @@ def yaw_forward(ctx: TrialContext, plan: Plan) -> practice.Forward:
 
 
 def practice_adjust(
-    forward_for: ForwardFor, k_max: int = K_MAX
+    forward_for: ForwardFor, k_max: int | None = None
 ) -> Callable[[TrialContext, Plan, np.ndarray], tuple[np.ndarray, PracticeInfo]]:
     """The `mjgolf.methods.base.robot_trial` hook that runs the practice swings at the stand-off."""
 
@@ -73,6 +107,7 @@ def practice_adjust(
         p = ctx.perturbation if ctx.perturbation is not None else world.Perturbation.identity(ctx.judge_cfg)
         rng = ctx.noise if ctx.noise is not None else p.noise_rng()
         model, data = ctx.scene.model, ctx.data
+        settings = practice_settings(ctx.cfg.name)
         v0_world = np.asarray(plan.v0, float)
         rot = Rz(-float(np.arctan2(v0_world[1], v0_world[0])))  # world -> shot frame
         f_world = forward_for(ctx, plan)
@@ -83,7 +118,7 @@ def practice_adjust(
         def strike_fn(u: np.ndarray) -> practice.PracticeObservation:
             ctx.check_deadline()
             u = np.clip(np.asarray(u, float), -strike.QDOT_LIMIT, strike.QDOT_LIMIT)
-            return practice.practice_strike(model, data, u, ctx.cfg, p, rng)
+            return practice.practice_strike(model, data, u, ctx.cfg, p, rng, n_frames=settings.frames)
 
         def observe_fn(o: practice.PracticeObservation) -> np.ndarray | None:
             return None if o.estimate is None else rot @ o.estimate.v
@@ -94,10 +129,10 @@ def practice_adjust(
             f_shot,
             rot @ v0_world,
             np.asarray(qdot_cmd, float),
-            k_max=k_max,
+            k_max=k_max if k_max is not None else settings.k_max,
             tol=TOL,
             scale=np.asarray(SCALE),
-            weight=np.asarray(WEIGHTS.get(ctx.cfg.name, WEIGHT)),
+            weight=np.asarray(settings.weight),
             radius=RADIUS,
         )
         history = tuple(
@@ -118,11 +153,13 @@ def practice_adjust(
 
 
 def practice_method(base: str, plan_fn: Callable[[TrialContext], Plan], forward_for: ForwardFor) -> Method:
-    """``<base>+practice``: the base's plan, then `K_MAX` practice swings corrected with `forward_for`."""
+    """``<base>+practice``: the base's plan, then up to `K_MAX` practice swings (`SETTINGS` per preset)
+    corrected with `forward_for`."""
     return robot_method(
         base + SUFFIX,
         plan_fn,
-        f"{base} with up to {K_MAX} practice swings (launch tracker, Gauss-Newton/Broyden correction).",
+        f"{base} with up to {K_MAX} practice swings ({SETTINGS['regulation'].k_max} on regulation; launch tracker,"
+        " Gauss-Newton/Broyden correction).",
         adjust=practice_adjust(forward_for),
     )
 
