@@ -20,7 +20,10 @@ noise over 0.1 s of flight (about 7 mm/s a component), so there the tracker watc
 (1.8 mm/s). The world's strike gain differs from the model's by 20-50 % there (the 46 g ball's strike
 moves the launch by about 4.7 m/s per rad/s of the wrist), and three Broyden swings leave about one
 hole in six outside the cup's region (a linear model of it with a 25 % gain error), so ``regulation``
-allows five swings; the paper's funnel keeps three, its acceptance limit. Neither can beat the
+allows five swings; the paper's funnel keeps three, its acceptance limit. Every regulation strike
+also scatters by itself (below), which the Broyden loop, correcting from its best swing, takes for
+signal; ``regulation`` therefore corrects by least squares over all its swings
+(`mjgolf.practicefit.practice_loop_lsq`). Neither can beat the
 strike's own scatter: the joint-sensor noise acts through the servo loop in every strike (launch std
 about 0.012 m/s along at ``mild``, 0.062 m/s at ``realistic`` for the regulation ball;
 experiments/mismatch/repeatability.py).
@@ -40,7 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mjgolf import practice, strike, world
+from mjgolf import practice, practicefit, strike, world
 from mjgolf.methods import local
 from mjgolf.methods.base import Method, Plan, TrialContext, models_for, robot_method, vec
 from mjgolf.methods.forward import plan as forward_plan
@@ -58,6 +61,7 @@ class PracticeSettings(NamedTuple):
     k_max: int
     weight: tuple[float, float, float]
     frames: int
+    loop: str = "broyden"  # "broyden": mjgolf.practice.practice_loop; "lsq": mjgolf.practicefit.practice_loop_lsq
 
 
 # the paper's funnel: its catch region's launch tolerances (0.18 / 0.09 / 0.76 m/s) and 0.1 s of tracking
@@ -67,7 +71,7 @@ class PracticeSettings(NamedTuple):
 # about 2 mm/s horizontally and 7 mm/s vertically); five swings (see the module docstring)
 SETTINGS = {
     "paper": PracticeSettings(K_MAX, (1 / 0.18, 1 / 0.09, 1 / 0.76), practice.TRACK_FRAMES),
-    "regulation": PracticeSettings(5, (1 / 0.022, 1 / 0.020, 1 / 0.094), 60),
+    "regulation": PracticeSettings(5, (1 / 0.022, 1 / 0.020, 1 / 0.094), 60, "lsq"),
 }
 WEIGHT = SETTINGS["paper"].weight
 
@@ -123,7 +127,8 @@ def practice_adjust(
         def observe_fn(o: practice.PracticeObservation) -> np.ndarray | None:
             return None if o.estimate is None else rot @ o.estimate.v
 
-        res = practice.practice_loop(
+        loop = practicefit.practice_loop_lsq if settings.loop == "lsq" else practice.practice_loop
+        res = loop(
             strike_fn,
             observe_fn,
             f_shot,
