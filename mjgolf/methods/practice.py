@@ -44,9 +44,10 @@ from typing import NamedTuple
 import numpy as np
 
 from mjgolf import practice, practicefit, strike, world
-from mjgolf.methods import local
 from mjgolf.methods.base import Method, Plan, TrialContext, models_for, robot_method, vec
 from mjgolf.methods.forward import plan as forward_plan
+from mjgolf.methods.local import forward_for as local_forward_for
+from mjgolf.methods.local import plan as local_plan
 from mjgolf.methods.yaw import plan as yaw_plan
 from mjgolf.record import PracticeInfo, PracticeSwingInfo
 from mjgolf.sysid import Rz
@@ -172,5 +173,5 @@ def practice_method(base: str, plan_fn: Callable[[TrialContext], Plan], forward_
 METHODS: tuple[Method, ...] = (
     practice_method("forward+yaw", forward_plan, yaw_forward),
     practice_method("ransac+yaw", yaw_plan, yaw_forward),
-    practice_method("local+yaw", local.plan, local.forward_for),
+    practice_method("local+yaw", local_plan, local_forward_for),
 )
