@@ -342,6 +342,7 @@ def _remove_new_folder(out: Path) -> None:
 
 def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
     out = plan.out
+    meta: dict[str, Any] | None = None  # a new run's config.json, or a grown one's (--extend, checked in plan_run)
     if not plan.resume:
         meta = {
             "config": plan.cfg.to_dict(),
@@ -352,14 +353,13 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
             "argv": sys.argv[1:],
             "mjgolf_version": __version__,
         }
-        write_holes_csv(out / "holes.csv", plan.holes)
-        write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
-    elif len(read_holes_csv(out / "holes.csv", plan.cfg)) < len(plan.holes):  # --extend (checked in plan_run)
+    elif len(read_holes_csv(out / "holes.csv", plan.cfg)) < len(plan.holes):
         meta = _load_json(out / "config.json")
         meta["run"]["n"] = len(plan.holes)
         meta.setdefault("extended", []).append(
             {"n": len(plan.holes), "utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
         )
+    if meta is not None:
         write_holes_csv(out / "holes.csv", plan.holes)
         write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
     done = read_results(plan)

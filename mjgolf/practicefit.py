@@ -15,9 +15,8 @@ offset :math:`c = \operatorname{mean}_{i \in N} (r_i - E (u_i - \bar u))` with :
 command over the swings N whose weighted error :math:`e_i = |W (v_i - v_0)|` is within `KEEP` times
 the best one's: the slope comes from every swing, the offset only from those near the target (the
 strike is not affine over the tenths of a m/s of the first corrections, so a far swing would bend
-the offset there). A ridge
-`lam` (in the scaled command units of S) that keeps E at zero until the swings span the command
-space: one swing gives the plain bias update. The next command minimises
+the offset there). The ridge `lam` (in the scaled command units of S) keeps E at zero until the
+swings span the command space, so one swing gives the plain bias update. The next command minimises
 :math:`|W (v(u) - v_0)|` by `mjgolf.practice.correct` (Gauss-Newton on the fitted model, within the
 trust radius of :math:`\bar u`). The noise in c falls as :math:`1/\sqrt k` instead of staying at one
 swing's scatter. In a linear model of the regulation loop (25 % gain error, the ``mild`` scatter)

@@ -64,7 +64,7 @@ def local_forward(
     with `model`'s local quadratic fitted around the launch `v0`. The quadratic holds only within its
     neighbourhood (about 0.04 m/s of launch, 0.01 rad/s on the wrist joint); a practice correction
     moves the launch by up to a few tenths of a m/s, where the quadratic's curvature extrapolates
-    wildly, so the practice loop gets its tangent and learns the rest (Broyden)."""
+    wildly, so the practice loop gets its tangent and learns the rest from the swings."""
     fit = model.fit_near(yaw_invariants(np.asarray(v0, float)))
     rot = Rz(float(psi))
     q_ref = np.asarray(qdot, float)[:2].copy()

@@ -74,7 +74,6 @@ SETTINGS = {
     "paper": PracticeSettings(K_MAX, (1 / 0.18, 1 / 0.09, 1 / 0.76), practice.TRACK_FRAMES),
     "regulation": PracticeSettings(5, (1 / 0.022, 1 / 0.020, 1 / 0.094), 60, "lsq"),
 }
-WEIGHT = SETTINGS["paper"].weight
 
 
 def practice_settings(preset: str) -> PracticeSettings:
@@ -165,7 +164,7 @@ def practice_method(base: str, plan_fn: Callable[[TrialContext], Plan], forward_
         base + SUFFIX,
         plan_fn,
         f"{base} with up to {K_MAX} practice swings ({SETTINGS['regulation'].k_max} on regulation; launch tracker,"
-        " Gauss-Newton/Broyden correction).",
+        " Gauss-Newton/Broyden correction, least squares over the swings on regulation).",
         adjust=practice_adjust(forward_for),
     )
 
