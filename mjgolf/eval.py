@@ -303,12 +303,11 @@ def _lock_folder(out: Path) -> Any:
 def run_plan(plan: RunPlan, progress: bool | None = None) -> dict[str, Any]:
     """Execute a plan: prepare the methods' models, write the folder's files, run the missing trials."""
     try:
+        world_apart = plan.world_cfg is not None
         for m in plan.methods:  # offline work, in this process only, before the folder or any worker exists
-            prepare_method(m, plan.cfg)
-            # the method's own artefacts (best+dr's randomised model, the datasheet swing's model)
-            extra = get_method(m, plan.cfg.name, plan.cfg.robot.limits).prepare
-            if extra is not None:
-                extra(plan.cfg)
+            # the sysid models, then the method's own artefacts (best+dr's randomised model, the datasheet
+            # swing's model, the placement model)
+            prepare_method(m, plan.cfg, world_apart)
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         raise EnvironmentFault(f"cannot prepare the sysid models: {where}{exc.strerror or exc}") from None

@@ -34,7 +34,7 @@ import numpy as np
 
 from mjgolf.practice import Forward, PracticeResult, PracticeSwing, Vector, correct
 
-__all__ = ["KEEP", "LAMBDA", "fit_correction", "practice_loop_lsq"]
+__all__ = ["KEEP", "LAMBDA", "fit_correction", "practice_loop_lsq", "shrink"]
 
 LAMBDA = 1e-4  # ridge on E, (scaled rad/s)^2: a tenth of a 0.03 rad/s spread of the swings' commands
 KEEP = 4.0  # swings with a weighted error above KEEP x the best one's are left out of the fit
@@ -52,6 +52,15 @@ def fit_correction(
     return u_bar, c, e_scaled / s[None, :]
 
 
+def shrink(k: int, prior_std: Vector | None, obs_std: Vector | None) -> np.ndarray | float:
+    r"""The posterior factor :math:`k \sigma_b^2 / (k \sigma_b^2 + \sigma_o^2)` of a mean of k noisy swings
+    (1 without the two stds)."""
+    if prior_std is None or obs_std is None:
+        return 1.0
+    b2, o2 = np.asarray(prior_std, float) ** 2, np.asarray(obs_std, float) ** 2
+    return k * b2 / (k * b2 + o2)
+
+
 def practice_loop_lsq(
     strike_fn: Callable[[Vector], Any],
     observe_fn: Callable[[Any], Vector | None],
@@ -65,10 +74,16 @@ def practice_loop_lsq(
     radius: float = 3.0,
     lam: float = LAMBDA,
     keep: float = KEEP,
+    prior_std: Vector | None = None,
+    obs_std: Vector | None = None,
 ) -> PracticeResult:
-    """Up to `k_max` practice swings, each followed by the least-squares correction of the module
+    r"""Up to `k_max` practice swings, each followed by the least-squares correction of the module
     docstring; returns the real stroke's command and the history, as `mjgolf.practice.practice_loop`
-    (same stopping rule: a swing within `tol` is final; after `k_max` swings the last correction is)."""
+    (same stopping rule: a swing within `tol` is final; after `k_max` swings the last correction is).
+
+    With `prior_std` and `obs_std` (per launch component, m/s) the offset is the posterior mean of a
+    normal prior of the world's launch bias (std `prior_std`) given the mean of k swings that each scatter
+    by `obs_std` about it: :math:`c k \sigma_b^2 / (k \sigma_b^2 + \sigma_o^2)` (`shrink`)."""
     u = np.asarray(u0, float).copy()
     v0 = np.asarray(v0, float)
     s = np.ones_like(u) if scale is None else np.asarray(scale, float)
@@ -98,7 +113,7 @@ def practice_loop_lsq(
         _, _, e = fit_correction(ua, ra, lam, s)  # the slope from every swing
         near = np.array(errs) <= keep * min(errs)  # the offset from the swings near the target only
         u_bar = ua[near].mean(0)
-        c = (ra[near] - (ua[near] - u_bar) @ e.T).mean(0)
+        c = (ra[near] - (ua[near] - u_bar) @ e.T).mean(0) * shrink(int(near.sum()), prior_std, obs_std)
         corr = correct(u_bar, np.asarray(forward(u_bar), float) + c, v0, forward, E=e, radius=radius, scale=s, weight=w)
         u, v_pred = corr.u, corr.v_pred
     return PracticeResult(u, len(history), False, history)

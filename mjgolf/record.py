@@ -184,6 +184,9 @@ class PlanInfo:
     v_pred: Vec3 | None = _omit_none()
     p_sep_pred: Vec3 | None = _omit_none()
     inversion_residual: float | None = _omit_none()
+    # the camera's reading of the real ball's offset from the nominal start (m, world), for the methods
+    # that aim from it (`mjgolf.methods.place`)
+    ball_offset_meas: Vec3 | None = _omit_none()
 
 
 @dataclass(frozen=True)
@@ -223,6 +226,13 @@ class PracticeSwingInfo:
     v_pred: tuple[float, ...]
     error: float
     radius: float
+    # the practice ball (`mjgolf.placement.BallPlacement`): its offset on the tee (x, y from the post's
+    # axis, z its seat relative to the real ball's; m), restitution and mass (kg), and the camera's
+    # reading of its offset from the nominal start
+    ball_offset: Vec3 | None = _omit_none()
+    ball_restitution: float | None = _omit_none()
+    ball_mass: float | None = _omit_none()
+    ball_offset_meas: Vec3 | None = _omit_none()
 
 
 @dataclass(frozen=True)
@@ -233,6 +243,10 @@ class PracticeInfo:
     practice_converged: bool
     practice_history: tuple[PracticeSwingInfo, ...]
     practice_qdot_base: tuple[float, float]  # the base method's command, before the practice
+    # the tracker's calibration bias of the trial (`mjgolf.tracker.TrackerBias`)
+    tracker_scale: float | None = _omit_none()
+    tracker_rotation: Vec3 | None = _omit_none()
+    tracker_latency: float | None = _omit_none()
 
 
 @dataclass(frozen=True)

@@ -16,11 +16,12 @@ from mjgolf.world import (
     REG_MASS_MAX,
     REG_RADIUS_MIN,
     TEE_OFFSET_MAX,
+    ParamSpec,
     Perturbation,
     qd_from_q_noise,
 )
 
-__all__ = ["GRID_SIGMAS", "GridPoint", "sensitivity_grid", "single_perturbation"]
+__all__ = ["GRID_PARAMS", "GRID_SIGMAS", "PLACEMENT_PARAMS", "GridPoint", "sensitivity_grid", "single_perturbation"]
 
 
 @dataclass(frozen=True)
@@ -34,13 +35,23 @@ class GridPoint:
 
 
 GRID_SIGMAS = (-3.0, -2.0, -1.0, 1.0, 2.0, 3.0)  # multiples of the realistic size
+# the placement in the shot frame: along (world x, the court-centre line; every hole's shot is within 11 degrees
+# of it), across (world y) and up (the tee height, `tee_height`); each with the tee offset's realistic size
+PLACEMENT_PARAMS = ("tee_offset_along", "tee_offset_across", "tee_height")
+GRID_PARAMS = tuple(q for name in PARAMS for q in (PLACEMENT_PARAMS[:2] if name == "tee_offset" else (name,)))
+
+
+def _spec(param: str) -> ParamSpec:
+    """The distribution spec of a grid parameter (the placement rows share the tee offset's)."""
+    return PARAMS["tee_offset"] if param in PLACEMENT_PARAMS[:2] else PARAMS[param]
 
 
 def single_perturbation(cfg: Config, param: str, size: float) -> Perturbation:
     """The identity with one parameter of `PARAMS` moved by `size` (its ``kind``'s units: ``abs`` adds,
     ``rel``/``lognormal`` multiply by 1 + size, vectors move every entry, ``steps`` is the delay)."""
-    if param not in PARAMS:
-        raise ConfigError(f"unknown perturbation parameter {param!r}; valid: {', '.join(PARAMS)}")
+    if param not in PARAMS and param not in PLACEMENT_PARAMS:
+        valid = ", ".join([*PARAMS, *PLACEMENT_PARAMS[:2]])
+        raise ConfigError(f"unknown perturbation parameter {param!r}; valid: {valid}")
     p = Perturbation.identity(cfg)
     b, t = cfg.ball, cfg.terrain
     f = 1.0 + size
@@ -52,6 +63,8 @@ def single_perturbation(cfg: Config, param: str, size: float) -> Perturbation:
         "drag_alpha": {"drag_alpha": cfg.sim.drag_alpha * f},
         "tee_height": {"tee_height": b.tee_height + size},
         "tee_offset": {"tee_offset": (0.0, float(size))},  # across the line of a court-centre shot
+        "tee_offset_across": {"tee_offset": (0.0, float(size))},
+        "tee_offset_along": {"tee_offset": (float(size), 0.0)},
         "servo_gain": {"servo_gain_scale": (f,) * len(ARM_ACTUATORS)},
         "strike_gain": {"strike_gain_scale": (f, f)},
         "strike_track": {"strike_track_scale": (f, f)},
@@ -68,7 +81,7 @@ def _legal(cfg: Config, p: Perturbation) -> bool:
         return False
     if cfg.name == "regulation" and (p.ball_mass > REG_MASS_MAX + 1e-12 or p.ball_radius < REG_RADIUS_MIN - 1e-12):
         return False
-    return abs(p.tee_offset[1]) <= TEE_OFFSET_MAX
+    return max(abs(p.tee_offset[0]), abs(p.tee_offset[1])) <= TEE_OFFSET_MAX
 
 
 def sensitivity_grid(
@@ -82,8 +95,8 @@ def sensitivity_grid(
     method and hole; seed each trial's noise stream by its hole.
     """
     out = []
-    for name in params or PARAMS:
-        spec = PARAMS[name]
+    for name in params or GRID_PARAMS:
+        spec = _spec(name)
         if spec.kind == "steps":
             sizes = [1.0, 2.0, 3.0, 4.0]
         elif spec.kind == "std":

@@ -55,10 +55,15 @@ def _stderr(line: str) -> None:
     print(line, file=sys.stderr)
 
 
-def prepare_method(name: str, cfg: Config) -> None:
-    """Make what method `name` needs current (parent process only): its sysid models."""
-    if get_method(name, cfg.name, cfg.robot.limits).needs_models:
+def prepare_method(name: str, cfg: Config, world_apart: bool = True) -> None:
+    """Make what method `name` needs current (parent process only): its sysid models, then its own
+    artefacts (``Method.prepare``; those only a world apart from the model uses, ``prepare_world_only``,
+    only with `world_apart`)."""
+    m = get_method(name, cfg.name, cfg.robot.limits)
+    if m.needs_models:
         prepare_models(cfg, _stderr)
+    if m.prepare is not None and (world_apart or not m.prepare_world_only):
+        m.prepare(cfg)
 
 
 def run(
@@ -93,7 +98,7 @@ def run(
     if video_path is not None and recorder is not None:
         raise ValueError("run_trial takes video_path or recorder, not both")
     if prepare:
-        prepare_method(method, cfg)
+        prepare_method(method, cfg, world_cfg is not None or perturbation is not None)
     t_start = time.perf_counter()
     hole_xy = check_hole(cfg, hole_xy)
     if world_cfg is not None and perturbation is None:
@@ -113,6 +118,7 @@ def run(
     )
     if perturbation is not None:
         ctx.world_cfg, ctx.perturbation, ctx.noise = trial_cfg, perturbation, perturbation.noise_rng()
+        ctx.world_nominal = world_cfg or cfg
     if video_path is not None:
         recorder = VideoRecorder(scene.model, video_path, spec=scene.spec, **dict(video_options or {}))
     if recorder is not None:

@@ -283,7 +283,8 @@ def test_practice_settings_per_preset():
     from mjgolf.methods.practice import K_MAX, practice_settings
 
     paper, reg = practice_settings("paper"), practice_settings("regulation")
-    assert paper == (K_MAX, (1 / 0.18, 1 / 0.09, 1 / 0.76), practice.TRACK_FRAMES, "broyden") and K_MAX == 3
+    assert paper == (K_MAX, (1 / 0.18, 1 / 0.09, 1 / 0.76), practice.TRACK_FRAMES, "broyden", None, None)
+    assert K_MAX == 3
     assert practice_settings("no-such-preset") == paper
     assert reg.k_max == 5 and reg.weight == (1 / 0.022, 1 / 0.020, 1 / 0.094) and reg.loop == "lsq"
 

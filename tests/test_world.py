@@ -179,7 +179,9 @@ def test_sensitivity_grid_moves_one_thing():
     cfg = get_preset("paper")
     ident = world.Perturbation.identity(cfg).to_dict()
     grid = sensitivity.sensitivity_grid(cfg)
-    assert {g.param for g in grid} == set(world.PARAMS)
+    assert {g.param for g in grid} == set(world.PARAMS) - {"tee_offset"} | {"tee_offset_along", "tee_offset_across"}
+    along = [g.perturbation.tee_offset for g in grid if g.param == "tee_offset_along"]
+    assert along and all(y == 0.0 and x != 0.0 for x, y in along)  # the shot frame: along is world x
     for g in grid:
         d = g.perturbation.to_dict()
         changed = {k for k in d if d[k] != ident[k]} - {"level"}

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from mjgolf import eval as mjeval
-from mjgolf import sensitivity, workers, world
+from mjgolf import sensitivity, workers
 from mjgolf.config import Config, get_preset, parse_overrides
 from mjgolf.holes import sample_holes
 from mjgolf.record import TrialRecord
@@ -127,7 +127,8 @@ def run_sensitivity(
                 continue
             done[(obj["param"], obj["size"], obj["method"], obj["index"])] = obj
     holes = sample_holes(cfg, args.sens_n, args.seed)
-    grid = sensitivity.sensitivity_grid(cfg, sigmas=sigmas)
+    params = [q.strip() for q in args.sens_params.split(",")] if args.sens_params else None
+    grid = sensitivity.sensitivity_grid(cfg, params, sigmas=sigmas)
     for m in methods:
         prepare_method(m, cfg)
     tasks: list[mjeval.Task] = []
@@ -163,7 +164,7 @@ def sensitivity_outputs(rows: list[dict[str, Any]], cfg: Config, methods: Sequen
     by: dict[tuple[str, float, str], list[bool]] = defaultdict(list)
     for r in rows:
         by[(r["param"], r["size"], r["method"])].append(r["success"])
-    params = [p for p in world.PARAMS if any(k[0] == p for k in by)]
+    params = [p for p in sensitivity.GRID_PARAMS if any(k[0] == p for k in by)]
     n_holes = max((len(v) for v in by.values()), default=0)
     lines = [
         "# Single-perturbation sensitivity",
@@ -181,7 +182,7 @@ def sensitivity_outputs(rows: list[dict[str, Any]], cfg: Config, methods: Sequen
             for m in methods:
                 v = by.get((p, s, m), [])
                 cells.append(_rate(sum(v), len(v)))
-            lines.append(f"| {p} | {s:.4g} | {world.PARAMS[p].realistic:.4g} | " + " | ".join(cells) + " |")
+            lines.append(f"| {p} | {s:.4g} | {sensitivity._spec(p).realistic:.4g} | " + " | ".join(cells) + " |")
     md = out / "sensitivity.md"
     md.write_text("\n".join(lines) + "\n")
     import matplotlib  # heavy, optional: only for the figure
@@ -194,13 +195,13 @@ def sensitivity_outputs(rows: list[dict[str, Any]], cfg: Config, methods: Sequen
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol, 2.4 * nrow), squeeze=False)
     for ax, p in zip(axes.ravel(), params, strict=False):
         sizes = sorted({k[1] for k in by if k[0] == p})
-        real = world.PARAMS[p].realistic
+        real = sensitivity._spec(p).realistic
         for m in methods:
             y = [np.mean(by[(p, s, m)]) if by.get((p, s, m)) else np.nan for s in sizes]
             ax.plot(np.array(sizes) / real if real else sizes, y, marker="o", label=m)
         ax.set_title(p, fontsize=9)
         ax.set_ylim(-0.05, 1.05)
-        ax.set_xlabel("size / realistic size" if world.PARAMS[p].kind != "steps" else "delay (steps)", fontsize=8)
+        ax.set_xlabel("size / realistic size" if sensitivity._spec(p).kind != "steps" else "delay (steps)", fontsize=8)
         ax.grid(alpha=0.3)
     for ax in axes.ravel()[len(params) :]:
         ax.axis("off")
@@ -225,6 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sens-methods", default="best,best+practice")
     ap.add_argument("--sens-n", type=int, default=10, help="holes per sensitivity point")
     ap.add_argument("--sens-sigmas", default="-3,-1,1,3", help="multiples of the realistic size")
+    ap.add_argument("--sens-params", default=None, help="comma list of sensitivity parameters (default all)")
     ap.add_argument("--skip-curve", action="store_true")
     ap.add_argument("--no-run", action="store_true", help="only tabulate the trials already in OUT (partial runs)")
     ap.add_argument("--skip-sensitivity", action="store_true")

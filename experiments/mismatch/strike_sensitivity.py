@@ -1,11 +1,12 @@
 """Launch change of the strike under one perturbation at a time (cheap: strikes only, no trial).
 
-For each parameter of `mjgolf.world.PARAMS`, the nominal strike (court-centre command from the settled
-stand-off of `mjgolf.strike.make_setup`) runs in the strike scene perturbed by +1 and +3 realistic
-sizes (`single_perturbation`, downwards where upwards is illegal; the joint noise with 8 noise seeds,
-RMS over them). Prints a markdown table of |v_launch - v_nominal| (m/s).
+For each parameter of `mjgolf.sensitivity.GRID_PARAMS` (the tee offset split into along and across the
+shot), the nominal strike (court-centre command from the settled stand-off of `mjgolf.strike.make_setup`)
+runs in the strike scene perturbed by +1 and +3 realistic sizes (`single_perturbation`, downwards where
+upwards is illegal; the joint noise with 8 noise seeds, RMS over them). Prints a markdown table of
+|v_launch - v_nominal| (m/s) and its components along, across and up the shot at 1x.
 
-    python experiments/mismatch/strike_sensitivity.py > docs/results/mismatch/strike_sensitivity.md
+    python experiments/mismatch/strike_sensitivity.py [--preset paper] > docs/results/mismatch/strike_sensitivity.md
 """
 
 from __future__ import annotations
@@ -14,9 +15,10 @@ import sys
 
 import numpy as np
 
-from mjgolf import strike, world
+from mjgolf import sensitivity, strike, world
 from mjgolf.config import get_preset
 from mjgolf.scene import build_strike_scene
+from mjgolf.sysid import Rz
 
 NOISE_SEEDS = 8
 
@@ -32,24 +34,30 @@ def launch(cfg, st, qdot, p, seed: int) -> np.ndarray:
 
 
 def main() -> int:
-    cfg = get_preset("paper")
+    preset = sys.argv[sys.argv.index("--preset") + 1] if "--preset" in sys.argv else "paper"
+    cfg = get_preset(preset)
     so = strike.solve_standoff(cfg)
     st = strike.make_setup(cfg, so.q)
     qdot = strike.nominal_command(st, so.v0)
     v_nom = launch(cfg, st, qdot, world.Perturbation.identity(cfg), 0)
-    print("| parameter | realistic size | |dv| at 1x (m/s) | |dv| at 3x (m/s) |")
-    print("|---|---|---|---|")
-    for name, spec in world.PARAMS.items():
-        cells = []
+    shot = Rz(-float(np.arctan2(v_nom[1], v_nom[0])))  # world -> shot frame (along, across, up)
+    print(f"Preset `{preset}`, nominal launch {np.round(v_nom, 3).tolist()} m/s.\n")
+    print("| parameter | realistic size | |dv| at 1x (m/s) | |dv| at 3x (m/s) | dv along / across / up at 1x (m/s) |")
+    print("|---|---|---|---|---|")
+    for name in sensitivity.GRID_PARAMS:
+        spec = sensitivity._spec(name)
+        cells, comp = [], ""
         for k in (1.0, 3.0):
             size = spec.realistic * k if spec.kind != "steps" else float(min(4, int(k)))
-            p = world.single_perturbation(cfg, name, size)
-            if not world._legal(cfg, p):  # e.g. a restitution above 1: perturb downwards
-                p = world.single_perturbation(cfg, name, -size)
+            p = sensitivity.single_perturbation(cfg, name, size)
+            if not sensitivity._legal(cfg, p):  # e.g. a restitution above 1: perturb downwards
+                p = sensitivity.single_perturbation(cfg, name, -size)
             seeds = range(NOISE_SEEDS) if name == "q_noise" else [0]
-            dv = [np.linalg.norm(launch(cfg, st, qdot, p, s) - v_nom) for s in seeds]
-            cells.append(f"{np.sqrt(np.mean(np.square(dv))):.4f}")
-        print(f"| {name} | {spec.realistic:g} | {cells[0]} | {cells[1]} |")
+            dvs = np.array([launch(cfg, st, qdot, p, s) - v_nom for s in seeds])
+            cells.append(f"{np.sqrt(np.mean(np.sum(dvs**2, axis=1))):.4f}")
+            if k == 1.0:
+                comp = " / ".join(f"{x:+.4f}" for x in shot @ dvs.mean(axis=0))
+        print(f"| {name} | {spec.realistic:g} | {cells[0]} | {cells[1]} | {comp} |")
         sys.stdout.flush()
     return 0
 

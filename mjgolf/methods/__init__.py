@@ -12,7 +12,7 @@ randomised worlds (issue 16).
 from __future__ import annotations
 
 from mjgolf.errors import ConfigError
-from mjgolf.methods import forward, local, mlp, oracle, practice, ransac, robust, swing, yaw
+from mjgolf.methods import forward, local, mlp, oracle, place, practice, ransac, robust, swing, yaw
 from mjgolf.methods.base import Launch, Method, Plan, TrialContext
 
 __all__ = [
@@ -36,6 +36,7 @@ METHODS: dict[str, Method] = {
         mlp.METHOD,
         yaw.METHOD,
         forward.METHOD,
+        place.METHOD,
         robust.METHOD,
         local.METHOD,
         *practice.METHODS,
@@ -43,8 +44,8 @@ METHODS: dict[str, Method] = {
     )
 }
 ALIASES: dict[str, str] = {
-    "best": "forward+yaw",  # `--method best`: the best method without practice swings
-    "best+practice": "forward+yaw+practice",  # best with up to 3 practice swings (mjgolf.methods.practice)
+    "best": "forward+yaw+place",  # `--method best`: the best method without practice swings (aims from the placement)
+    "best+practice": "forward+yaw+place+practice",  # best with up to 3 practice swings on fresh balls
     "best+dr": "forward+yaw+dr",  # best with the forward model fitted under domain randomisation (methods.robust)
 }
 # preset -> its own aliases; on regulation, best+practice is the practice loop on local+yaw

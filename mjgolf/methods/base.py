@@ -93,6 +93,9 @@ class TrialContext:
     world_cfg: Config | None = None
     perturbation: world.Perturbation | None = None
     noise: np.random.Generator | None = None
+    # the world config before the perturbation (``--world-set`` applied): the nominal of the box of balls a
+    # practice ball is drawn from (`mjgolf.placement.draw_practice_ball`); None: `judge_cfg`
+    world_nominal: Config | None = None
 
     @property
     def judge_cfg(self) -> Config:
@@ -143,6 +146,9 @@ class Method:
     # other offline artefacts the method loads (e.g. ``best+dr``'s randomised model): ``prepare(cfg)`` makes
     # them current; the evaluation calls it in its parent process, after the sysid models, before any worker
     prepare: Callable[[Config], object] | None = None
+    # `prepare` makes what only a world apart from the model uses (`mjgolf.methods.place`): skipped for a run
+    # in the model's own world
+    prepare_world_only: bool = False
 
 
 @dataclass(frozen=True)

@@ -38,18 +38,22 @@ one line in `METHODS` here (registered in `mjgolf.methods` through this tuple).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
-from mjgolf import practice, practicefit, strike, world
+from mjgolf import placement, practice, practiceball, practicefit, strike, tracker, world
+from mjgolf.config import Config
+from mjgolf.methods import place
 from mjgolf.methods.base import Method, Plan, TrialContext, models_for, robot_method, vec
 from mjgolf.methods.forward import plan as forward_plan
 from mjgolf.methods.local import forward_for as local_forward_for
 from mjgolf.methods.local import plan as local_plan
 from mjgolf.methods.yaw import plan as yaw_plan
 from mjgolf.record import PracticeInfo, PracticeSwingInfo
+from mjgolf.scene import ball_start
 from mjgolf.sysid import Rz
 
 K_MAX = 3  # practice swings at most (the paper preset, issue 16's acceptance)
@@ -63,6 +67,10 @@ class PracticeSettings(NamedTuple):
     weight: tuple[float, float, float]
     frames: int
     loop: str = "broyden"  # "broyden": mjgolf.practice.practice_loop; "lsq": mjgolf.practicefit.practice_loop_lsq
+    # the lsq loop's prior std of the world's launch bias and one swing's scatter about it (shot frame, m/s);
+    # None: the plain least-squares offset (`mjgolf.practicefit.shrink`)
+    prior_std: tuple[float, float, float] | None = None
+    obs_std: tuple[float, float, float] | None = None
 
 
 # the paper's funnel: its catch region's launch tolerances (0.18 / 0.09 / 0.76 m/s) and 0.1 s of tracking
@@ -79,6 +87,22 @@ SETTINGS = {
 def practice_settings(preset: str) -> PracticeSettings:
     """The practice settings of `preset`; a preset not in `SETTINGS` uses the paper's."""
     return SETTINGS.get(preset, SETTINGS["paper"])
+
+
+# ``forward+yaw+place+practice``: every practice ball differs from the real one (its own restitution, its own
+# placement read by the camera), so one swing's launch scatters about the world's bias by about 0.1 / 0.01 /
+# 0.1 m/s along / across / up (restitution 0.01 -> 0.066 m/s along; a 0.3 mm camera error -> 0.07 m/s; the
+# strike's own 0.019 m/s; `mjgolf.placement`, `mjgolf.tracker`, docs/practice.md). The least-squares loop with
+# the posterior offset: the prior is the RMS launch error of ``forward+yaw+place`` at ``realistic`` on dev seed
+# 5 (16 holes): 0.19 / 0.027 / 0.27 m/s. Chosen on dev seeds 5 and 6 (docs/practice.md), never on 0, 1 or 2.
+PLACE_PRIOR_STD = (0.19, 0.027, 0.27)
+PLACE_OBS_STD = (0.1, 0.01, 0.1)
+
+
+def place_settings(preset: str) -> PracticeSettings:
+    """The practice settings of ``forward+yaw+place+practice`` on `preset`: the preset's weights, frames and
+    swings, the least-squares loop with the posterior offset."""
+    return practice_settings(preset)._replace(loop="lsq", prior_std=PLACE_PRIOR_STD, obs_std=PLACE_OBS_STD)
 
 
 TOL = 0.25  # stop once |W (v_obs - v0)| is below this
@@ -102,32 +126,88 @@ def yaw_forward(ctx: TrialContext, plan: Plan) -> practice.Forward:
     return f
 
 
+ShiftFor = Callable[[TrialContext, Plan], Callable[[np.ndarray, np.ndarray], np.ndarray] | None]
+
+
+def _rig(ctx: TrialContext, plan: Plan, frames: int, replay: bool) -> practiceball.PracticeRig:
+    """The trial's practice simulation (`mjgolf.practiceball`), its tracker bias drawn from the trial's
+    placement stream (independent of the world's and the noise stream's draws)."""
+    p = ctx.perturbation if ctx.perturbation is not None else world.Perturbation.identity(ctx.judge_cfg)
+    rng = ctx.noise if ctx.noise is not None else p.noise_rng()
+    model, data = ctx.scene.model, ctx.data
+    tee = data.xpos[model.body("ball").id].copy()
+    bias = tracker.draw_tracker_bias(p.level, placement.placement_rng(p, 2), tee)
+    ref = ball_start(ctx.cfg)
+    return practiceball.PracticeRig(
+        model, data, ctx.cfg, p, rng, placement.placement_rng(p, 3), bias, frames, ref, replay=replay
+    )
+
+
+def _swing_info(h: practice.PracticeSwing, rot: np.ndarray) -> PracticeSwingInfo:
+    o = h.launch
+    ball = o.ball if o is not None else None
+    return PracticeSwingInfo(
+        u=vec(h.u),
+        v_obs=vec(rot.T @ np.asarray(h.v_obs)) if h.v_obs else (),
+        v_true=vec(o.obs.result.v_ball[0]) if o is not None else (),
+        v_pred=vec(rot.T @ np.asarray(h.v_pred)),
+        error=float(h.error),
+        radius=float(h.radius),
+        ball_offset=vec(ball.offset) if ball is not None else None,
+        ball_restitution=float(ball.restitution) if ball is not None else None,
+        ball_mass=float(ball.mass) if ball is not None else None,
+        ball_offset_meas=vec(o.offset_meas) if o is not None and o.offset_meas is not None else None,
+    )
+
+
 def practice_adjust(
-    forward_for: ForwardFor, k_max: int | None = None
+    forward_for: ForwardFor,
+    k_max: int | None = None,
+    shift_for: ShiftFor | None = None,
+    replay: bool = False,
+    settings_for: Callable[[str], PracticeSettings] | None = None,
 ) -> Callable[[TrialContext, Plan, np.ndarray], tuple[np.ndarray, PracticeInfo]]:
-    """The `mjgolf.methods.base.robot_trial` hook that runs the practice swings at the stand-off."""
+    """The `mjgolf.methods.base.robot_trial` hook that runs the practice swings at the stand-off.
+
+    `shift_for(ctx, plan)`, if given, is the base's launch shift of a measured placement
+    ``(u, d_world) -> dv_world``: each practice launch is referred to the real ball's measured placement
+    (``v_k - dv(u_k, d_k) + dv(u_k, d_real)``) before the loop sees it. `replay` strikes copies of the
+    real state instead of fresh balls (the former design; regression tests only). `settings_for(preset)`
+    overrides the preset's `PracticeSettings` (`practice_settings`)."""
 
     def adjust(ctx: TrialContext, plan: Plan, qdot_cmd: np.ndarray) -> tuple[np.ndarray, PracticeInfo]:
-        p = ctx.perturbation if ctx.perturbation is not None else world.Perturbation.identity(ctx.judge_cfg)
-        rng = ctx.noise if ctx.noise is not None else p.noise_rng()
-        model, data = ctx.scene.model, ctx.data
-        settings = practice_settings(ctx.cfg.name)
+        settings = (settings_for or practice_settings)(ctx.cfg.name)
+        rig = _rig(ctx, plan, settings.frames, replay)
+        balls = placement.placement_rng(rig.p, 1)
+        nominal = ctx.world_nominal if ctx.world_nominal is not None else ctx.judge_cfg
         v0_world = np.asarray(plan.v0, float)
         rot = Rz(-float(np.arctan2(v0_world[1], v0_world[0])))  # world -> shot frame
         f_world = forward_for(ctx, plan)
+        shift = shift_for(ctx, plan) if shift_for is not None else None
+        d_real = np.asarray(plan.info.ball_offset_meas) if plan.info and plan.info.ball_offset_meas else np.zeros(3)
 
         def f_shot(u: np.ndarray) -> np.ndarray:
             return rot @ f_world(u)
 
-        def strike_fn(u: np.ndarray) -> practice.PracticeObservation:
+        def strike_fn(u: np.ndarray) -> practiceball.RigObservation:
             ctx.check_deadline()
             u = np.clip(np.asarray(u, float), -strike.QDOT_LIMIT, strike.QDOT_LIMIT)
-            return practice.practice_strike(model, data, u, ctx.cfg, p, rng, n_frames=settings.frames)
+            return rig.swing(u, placement.draw_practice_ball(rig.p, nominal, balls))
 
-        def observe_fn(o: practice.PracticeObservation) -> np.ndarray | None:
-            return None if o.estimate is None else rot @ o.estimate.v
+        def observe_fn(o: practiceball.RigObservation) -> np.ndarray | None:
+            if o.obs.estimate is None:
+                return None
+            v = np.asarray(o.obs.estimate.v, float)
+            if shift is not None and o.offset_meas is not None:
+                v = v - shift(o.qdot, np.asarray(o.offset_meas)) + shift(o.qdot, d_real)
+            return rot @ v
 
-        loop = practicefit.practice_loop_lsq if settings.loop == "lsq" else practice.practice_loop
+        extra = {}
+        if settings.loop == "lsq":
+            loop: Callable[..., practice.PracticeResult] = practicefit.practice_loop_lsq
+            extra = {"prior_std": settings.prior_std, "obs_std": settings.obs_std}
+        else:
+            loop = practice.practice_loop
         res = loop(
             strike_fn,
             observe_fn,
@@ -139,38 +219,67 @@ def practice_adjust(
             scale=np.asarray(SCALE),
             weight=np.asarray(settings.weight),
             radius=RADIUS,
+            **extra,
         )
-        history = tuple(
-            PracticeSwingInfo(
-                u=vec(h.u),
-                v_obs=vec(rot.T @ np.asarray(h.v_obs)) if h.v_obs else (),
-                v_true=vec(h.launch.result.v_ball[0]) if h.launch is not None else (),
-                v_pred=vec(rot.T @ np.asarray(h.v_pred)),
-                error=float(h.error),
-                radius=float(h.radius),
-            )
-            for h in res.history
+        bias = rig.tracker
+        info = PracticeInfo(
+            res.swings,
+            bool(res.converged),
+            tuple(_swing_info(h, rot) for h in res.history),
+            (float(qdot_cmd[0]), float(qdot_cmd[1])),
+            tracker_scale=None if replay else float(bias.scale),
+            tracker_rotation=None if replay else vec(bias.rotation),
+            tracker_latency=None if replay else float(bias.latency),
         )
-        info = PracticeInfo(res.swings, bool(res.converged), history, (float(qdot_cmd[0]), float(qdot_cmd[1])))
         return np.asarray(res.u_final, float)[:2], info
 
     return adjust
 
 
-def practice_method(base: str, plan_fn: Callable[[TrialContext], Plan], forward_for: ForwardFor) -> Method:
-    """``<base>+practice``: the base's plan, then up to `K_MAX` practice swings (`SETTINGS` per preset)
-    corrected with `forward_for`."""
-    return robot_method(
+def practice_method(
+    base: str,
+    plan_fn: Callable[[TrialContext], Plan],
+    forward_for: ForwardFor,
+    shift_for: ShiftFor | None = None,
+    prepare: Callable[[Config], object] | None = None,
+    settings_for: Callable[[str], PracticeSettings] | None = None,
+) -> Method:
+    """``<base>+practice``: the base's plan, then up to `K_MAX` practice swings (`SETTINGS` per preset) on
+    freshly placed balls, corrected with `forward_for` (and `shift_for`, see `practice_adjust`)."""
+    m = robot_method(
         base + SUFFIX,
         plan_fn,
-        f"{base} with up to {K_MAX} practice swings ({SETTINGS['regulation'].k_max} on regulation; launch tracker,"
-        " Gauss-Newton/Broyden correction, least squares over the swings on regulation).",
-        adjust=practice_adjust(forward_for),
+        f"{base} with up to {K_MAX} practice swings on freshly placed balls ({SETTINGS['regulation'].k_max} on"
+        " regulation; launch tracker, Gauss-Newton/Broyden correction, least squares over the swings on regulation).",
+        adjust=practice_adjust(forward_for, shift_for=shift_for, settings_for=settings_for),
     )
+    return dataclasses.replace(m, prepare=prepare, prepare_world_only=prepare is not None)
+
+
+def place_forward(ctx: TrialContext, plan: Plan) -> practice.Forward:
+    """`yaw_forward` shifted by the real ball's measured placement (`mjgolf.methods.place`)."""
+    f = yaw_forward(ctx, plan)
+    shift = place_shift(ctx, plan)
+    d = plan.info.ball_offset_meas if plan.info is not None else None
+    if shift is None or d is None:
+        return f
+    d_real = np.asarray(d, float)
+    return lambda u: f(u) + shift(np.asarray(u, float)[:2], d_real)
+
+
+def place_shift(ctx: TrialContext, plan: Plan) -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
+    """The placement model's world launch shift ``(u, d_world) -> dv`` in the plan's yawed pose."""
+    if ctx.perturbation is None:
+        return None
+    pm = place.placement_for(ctx.cfg)
+    psi = float(plan.info.psi) if plan.info is not None and plan.info.psi is not None else 0.0
+    r = Rz(psi)
+    return lambda u, d: r @ pm.shift(np.asarray(u, float)[:2], r.T @ np.asarray(d, float))[0]
 
 
 METHODS: tuple[Method, ...] = (
     practice_method("forward+yaw", forward_plan, yaw_forward),
     practice_method("ransac+yaw", yaw_plan, yaw_forward),
     practice_method("local+yaw", local_plan, local_forward_for),
+    practice_method("forward+yaw+place", place.plan, place_forward, place_shift, place.prepare, place_settings),
 )

@@ -212,8 +212,9 @@ class _Pool:
 
 def _strike_world(
     pool: _Pool, setup: StrikeSetup, qdot: np.ndarray, ps: list[world.Perturbation], cfg: Config, max_delay: int
-) -> StrikeResult:
-    """The strikes `qdot` (n, 2) of one world (`setup`), strike i with perturbation ``ps[i]``."""
+) -> tuple[StrikeResult, np.ndarray]:
+    """The strikes `qdot` (n, 2) of one world (`setup`), strike i with perturbation ``ps[i]``; and the ball
+    centre (n, 3) where it had settled on the tee before the strike."""
     m_pos = setup.scene.model
     m_rec = recording_model(setup)
     scratch = (mujoco.MjData(m_pos), mujoco.MjData(m_rec))  # for mj_setConst
@@ -258,7 +259,35 @@ def _strike_world(
     res = StrikeResult.concat([r for _, r in parts.values()])
     inv = np.empty(n, int)
     inv[order] = np.arange(n)
-    return StrikeResult(*(np.asarray(a)[inv] for a in res))
+    return StrikeResult(*(np.asarray(a)[inv] for a in res)), settled[:, 1 + ball : 4 + ball].copy()
+
+
+def collect_worlds(
+    cfg: Config,
+    standoff: Standoff,
+    qdot: np.ndarray,
+    ps: list[world.Perturbation],
+    worlds: int,
+    max_delay: int,
+    nthread: int | None = None,
+) -> tuple[StrikeResult, np.ndarray]:
+    """Strike `qdot` (n, 2) from `standoff`, strike i in the world ``ps[i]`` (the config-valued fields of
+    world j shared by the strikes with ``i * worlds // n == j``); the results and the settled ball centres."""
+    n = len(qdot)
+    pool = _Pool(int(nthread or os.cpu_count() or 1))
+    parts, balls = [], []
+    bounds = [-(-j * n // worlds) for j in range(worlds + 1)]  # world j: the strikes with i * worlds // n == j
+    try:
+        for j in range(worlds):
+            lo, hi = bounds[j], bounds[j + 1]
+            wcfg = world.apply_config(cfg, ps[lo])
+            setup = make_setup(wcfg, standoff.q)
+            res, ball = _strike_world(pool, setup, qdot[lo:hi], ps[lo:hi], cfg, max_delay)
+            parts.append(res)
+            balls.append(ball)
+    finally:
+        pool.pool.close()
+    return StrikeResult.concat(parts), np.concatenate(balls)
 
 
 def collect_randomized(
@@ -284,18 +313,7 @@ def collect_randomized(
     qdot = np.random.default_rng(seed).multivariate_normal(design.mean, design.cov, size=n)
     ps = strike_perturbations(level, seed, n, worlds, cfg)
     max_delay = 0 if level == "none" else int(getattr(world.PARAMS["strike_delay"], level))
-    pool = _Pool(int(nthread or os.cpu_count() or 1))
-    parts = []
-    bounds = [-(-j * n // worlds) for j in range(worlds + 1)]  # world j: the strikes with i * worlds // n == j
-    try:
-        for j in range(worlds):
-            lo, hi = bounds[j], bounds[j + 1]
-            wcfg = world.apply_config(cfg, ps[lo])
-            setup = make_setup(wcfg, standoff.q)
-            parts.append(_strike_world(pool, setup, qdot[lo:hi], ps[lo:hi], cfg, max_delay))
-    finally:
-        pool.pool.close()
-    res = StrikeResult.concat(parts)
+    res, _ = collect_worlds(cfg, standoff, qdot, ps, worlds, max_delay, nthread)
     counts = {name: int(np.sum(res.outcome == i)) for i, name in enumerate(OUTCOMES)}
     wall = time.perf_counter() - t0
     meta: dict[str, Any] = {
