@@ -190,3 +190,66 @@ def _copy(model, d):
     out = mujoco.MjData(model)
     mujoco.mj_copyData(out, model, d)
     return out
+
+
+# ------------------------------------------------------------------------------ the placement model
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    from mjgolf.sysid.store import load_models, prepare_models
+
+    prepare_models(CFG)
+    return load_models(CFG)
+
+
+def test_placement_model_predicts_the_simulated_shift(nominal, setup):
+    """Fitted on batched strikes with the placement varied, the model predicts the launch shift of a ball
+    1.5 mm off along and across the shot, struck alone in the strike scene."""
+    from mjgolf.sysid.placement import collect_placement
+
+    q, placed, v, p_sep, ref = collect_placement(CFG, n=768, worlds=4, nthread=1)
+    m = fit_placement(nominal.forward, q, placed, v, p_sep, ref)
+    st, _ = setup
+    qdot = nominal.forward.mean
+    base = world.Perturbation.identity(CFG)
+
+    def launch(p):
+        model, d = _fresh(st)
+        world.place_ball(model, d, p)
+        return world.perturbed_strike(model, d, qdot, CFG, p, np.random.default_rng(0)).v_ball[0]
+
+    v0 = launch(base)
+    for off in ((1.5e-3, 0.0), (0.0, 1.5e-3)):
+        sim = launch(dataclasses.replace(base, tee_offset=off)) - v0
+        pred, _ = m.shift(qdot, np.array([*off, 0.0]))
+        assert np.linalg.norm(pred - sim) < 0.15 * np.linalg.norm(sim) + 5e-3, (off, pred, sim)
+    assert np.linalg.norm(launch(dataclasses.replace(base, tee_offset=(1.5e-3, 0.0))) - v0) > 0.2
+
+
+def test_best_is_forward_yaw_in_the_models_own_world(nominal):
+    """Without a world apart from the model the placement is nominal and exact: `best` plays `forward+yaw`'s
+    trial record for record."""
+    from mjgolf.trial import run
+
+    a = run("best", (8.4, -0.6), CFG, 0, 7).to_json()
+    b = run("forward+yaw", (8.4, -0.6), CFG, 0, 7).to_json()
+    for r in (a, b):  # host timings and the name differ
+        r.pop("timings")
+        r.pop("method")
+        r["shot"].pop("solve_time")
+        r["judge"].pop("wall_time")
+    assert a == b
+
+
+def test_shifted_forward_is_the_forward_model_at_zero_offset(nominal):
+    from mjgolf.methods.place import ShiftedForward
+    from mjgolf.sysid.placement import PlacementModel
+
+    pm = PlacementModel(nominal.forward.mean, nominal.forward.scale, np.ones((90, 6)), ball_start(CFG), np.zeros(6), 1)
+    q = nominal.forward.mean + np.array([1.0, -0.3])
+    v, p = ShiftedForward(nominal.forward, pm, np.zeros(3)).predict(q)
+    v_f, p_f = nominal.forward.predict(q)
+    assert np.array_equal(v, v_f) and np.array_equal(p, p_f)
+    v1, _ = ShiftedForward(nominal.forward, pm, np.array([1e-3, 0.0, 0.0])).predict(q)
+    assert not np.array_equal(v1, v_f)
