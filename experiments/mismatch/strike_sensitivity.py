@@ -1,7 +1,8 @@
 """Launch change of the strike under one perturbation at a time (cheap: strikes only, no trial).
 
 For each parameter of `mjgolf.sensitivity.GRID_PARAMS` (the tee offset split into along and across the
-shot), the nominal strike (court-centre command from the settled stand-off of `mjgolf.strike.make_setup`)
+shot), the court-centre strike (the forward model's command for the stand-off's launch, from the settled
+stand-off of `mjgolf.strike.make_setup`)
 runs in the strike scene perturbed by +1 and +3 realistic sizes (`single_perturbation`, downwards where
 upwards is illegal; the joint noise with 8 noise seeds, RMS over them). Prints a markdown table of
 |v_launch - v_nominal| (m/s) and its components along, across and up the shot at 1x.
@@ -18,7 +19,8 @@ import numpy as np
 from mjgolf import sensitivity, strike, world
 from mjgolf.config import get_preset
 from mjgolf.scene import build_strike_scene
-from mjgolf.sysid import Rz
+from mjgolf.sysid import Rz, invert
+from mjgolf.sysid.store import load_models
 
 NOISE_SEEDS = 8
 
@@ -38,7 +40,7 @@ def main() -> int:
     cfg = get_preset(preset)
     so = strike.solve_standoff(cfg)
     st = strike.make_setup(cfg, so.q)
-    qdot = strike.nominal_command(st, so.v0)
+    qdot = invert(load_models(cfg).forward, so.v0, load_models(cfg).forward.mean).qdot
     v_nom = launch(cfg, st, qdot, world.Perturbation.identity(cfg), 0)
     shot = Rz(-float(np.arctan2(v_nom[1], v_nom[0])))  # world -> shot frame (along, across, up)
     print(f"Preset `{preset}`, nominal launch {np.round(v_nom, 3).tolist()} m/s.\n")
