@@ -234,8 +234,8 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
         raise RunFolderError(f"cannot resume {out}: {out / 'config.json'} has a bad world_set")
     if mismatch is not None and mismatch not in world.LEVELS:
         raise ConfigError(f"--mismatch must be one of {', '.join(world.LEVELS)}, got {mismatch!r}")
-    if cfg.datasheet and ((mismatch not in (None, "none")) or world_sets):
-        raise ConfigError("--mismatch and --world-set are not supported with robot.limits=datasheet")
+    if cfg.datasheet and world_sets:
+        raise ConfigError("--world-set is not supported with robot.limits=datasheet (use --mismatch)")
     world_cfg = world.world_config(cfg, world_sets) if world_sets or mismatch is not None else None
     run_args = {
         "preset": preset,

@@ -19,9 +19,10 @@ CLUB_XML = mjcf_path("club.xml")
 
 
 @functools.cache
-def nominal_head_mass() -> float:
-    """The club head's mass in ``mjcf/club.xml`` (kg); the compiled model keeps only body masses."""
-    return float(mujoco.MjSpec.from_file(str(CLUB_XML)).geom(HEAD_GEOM).mass)
+def nominal_head_mass(club: str = "club.xml") -> float:
+    """The club head's mass in the MJCF file `club` of ``mjcf/`` (kg; default the paper's club,
+    ``club_driver.xml`` is the datasheet mode's driver); the compiled model keeps only body masses."""
+    return float(mujoco.MjSpec.from_file(str(mjcf_path(club))).geom(HEAD_GEOM).mass)
 
 
 def _box_inertia(mass: float, half: np.ndarray) -> np.ndarray:

@@ -106,7 +106,7 @@ def run(
     trial_cfg = cfg if perturbation is None else world.apply_config(world_cfg or cfg, perturbation)
     scene = build_scene(trial_cfg, hole_xy)
     if perturbation is not None:
-        world.apply_model(scene.model, perturbation)
+        world.apply_model(scene.model, perturbation, club=world.club_file(trial_cfg))
         scene = dataclasses.replace(scene, cfg=cfg)  # the planner's config (execute_prehit plans with it)
     data = mujoco.MjData(scene.model)
     scene.reset(data)

@@ -318,34 +318,44 @@ def trial_perturbation(level: str, run_seed: int, index: int, cfg: Config) -> Pe
 # ---------------------------------------------------------------------------------------- application
 
 
+def club_file(cfg: Config) -> str:
+    """The MJCF file (in ``mjcf/``) of the club the scene of `cfg` holds."""
+    return "club_driver.xml" if cfg.datasheet else "club.xml"
+
+
 def apply_config(cfg: Config, p: Perturbation) -> Config:
-    """The world config: `cfg` with the perturbation's config-valued fields written in, validated."""
-    world = override(
-        cfg,
-        {
-            "ball.restitution": p.restitution,
-            "ball.mass": p.ball_mass,
-            "ball.radius": p.ball_radius,
-            "ball.tee_height": p.tee_height,
-            "sim.drag_alpha": p.drag_alpha,
-            "terrain.restitution": p.terrain_restitution,
-            "terrain.rolling_friction": p.rolling_friction,
-        },
-    )
+    """The world config: `cfg` with the perturbation's config-valued fields written in, validated.
+
+    The tee height's deviation moves the tee the ball sits on: the post (``ball.tee_height``), or in the
+    datasheet mode the ring tee (``robot.ring_height``)."""
+    values: dict[str, Any] = {
+        "ball.restitution": p.restitution,
+        "ball.mass": p.ball_mass,
+        "ball.radius": p.ball_radius,
+        "ball.tee_height": p.tee_height,
+        "sim.drag_alpha": p.drag_alpha,
+        "terrain.restitution": p.terrain_restitution,
+        "terrain.rolling_friction": p.rolling_friction,
+    }
+    if cfg.datasheet and p.tee_height != cfg.ball.tee_height:
+        values["robot.ring_height"] = cfg.robot.ring_height + (p.tee_height - cfg.ball.tee_height)
+    world = override(cfg, values)
     validate(world)
     return world
 
 
-def apply_model(model: mujoco.MjModel, p: Perturbation, data: mujoco.MjData | None = None) -> None:
+def apply_model(
+    model: mujoco.MjModel, p: Perturbation, data: mujoco.MjData | None = None, club: str = "club.xml"
+) -> None:
     """Apply the model-level perturbation to a compiled scene model in place (call once, after building).
 
     Club head mass (`add_geom_mass` on ``club_head`` with dm = (scale - 1) x the nominal head mass) and
     the arm's position-servo gains (`scale_servo_gains` on ``actuator1..7``). The club-ball contact
     stays as calibrated for the nominal head mass, as a real club's would. `data` (if given) is used by
-    ``mj_setConst``; a scratch one otherwise.
+    ``mj_setConst``; a scratch one otherwise. `club`: the MJCF file of the scene's club (`club_file`).
     """
     if p.head_mass_scale != 1.0:
-        add_geom_mass(model, model.geom(HEAD_GEOM).id, (p.head_mass_scale - 1.0) * nominal_head_mass())
+        add_geom_mass(model, model.geom(HEAD_GEOM).id, (p.head_mass_scale - 1.0) * nominal_head_mass(club))
         mujoco.mj_setConst(model, data if data is not None else mujoco.MjData(model))
     if any(s != 1.0 for s in p.servo_gain_scale):
         scale_servo_gains(model, ARM_ACTUATORS, p.servo_gain_scale)

@@ -179,7 +179,7 @@ def test_monitor_counts_a_club_in_the_ground(cfg):
         (["--set", "robot.limits=datasheet", "--method", "ransac"], "does not run with robot.limits=datasheet"),
         (["--method", "swing"], "needs robot.limits=datasheet"),
         (["--set", "robot.limits=kuka"], "robot.limits must be one of paper, datasheet"),
-        (["--set", "robot.limits=datasheet", "--mismatch", "mild"], "not supported with robot.limits=datasheet"),
+        (["--set", "robot.limits=datasheet", "--world-set", "ball.mass=0.003"], "not supported with robot.limits"),
     ],
 )
 def test_eval_refuses_a_method_of_the_other_mode_in_one_line(args, message, tmp_path):

@@ -221,3 +221,21 @@ def test_servo_noise_is_noisy_servo_ctrl(strike_model):
     rng = np.random.default_rng(5)
     for _ in range(3):
         np.testing.assert_array_equal(fast(d, u), world.noisy_servo_ctrl(model, d, act, u, p, rng))
+
+
+def test_tee_height_moves_the_tee_the_ball_sits_on():
+    """The post's height on the paper robot; the ring tee's in the datasheet mode (whose ball sits on it)."""
+    from mjgolf.config import override
+    from mjgolf.massprops import nominal_head_mass
+
+    paper = get_preset("paper")
+    ds = override(paper, {"robot.limits": "datasheet"})
+    for cfg in (paper, ds):
+        p = dataclasses.replace(world.Perturbation.identity(cfg), tee_height=cfg.ball.tee_height + 0.002)
+        w = world.apply_config(cfg, p)
+        assert w.ball.tee_height == pytest.approx(cfg.ball.tee_height + 0.002)
+        ring = cfg.robot.ring_height + (0.002 if cfg.datasheet else 0.0)
+        assert w.robot.ring_height == pytest.approx(ring)
+    assert world.club_file(ds) == "club_driver.xml" and world.club_file(paper) == "club.xml"
+    assert nominal_head_mass("club_driver.xml") == pytest.approx(0.200)  # the driver's 200 g head
+    assert nominal_head_mass() != nominal_head_mass("club_driver.xml")

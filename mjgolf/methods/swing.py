@@ -19,6 +19,7 @@ import time
 import mujoco
 import numpy as np
 
+from mjgolf import world
 from mjgolf.config import Config
 from mjgolf.limits import LimitMonitor
 from mjgolf.methods.base import Launch, Method, TrialContext, vec
@@ -33,7 +34,13 @@ SEPARATED_STEPS = 4  # steps without face contact after which the ball has left 
 
 
 class StrokeRunner:
-    """Plays a `StrokePlan` on the trial's model row by row (holding the last row), watched by a monitor."""
+    """Plays a `StrokePlan` on the trial's model row by row (holding the last row), watched by a monitor.
+
+    In a world apart from the model (``ctx.perturbation``) the arm's servos act on the measured joint
+    state (`mjgolf.world.ServoNoise`, the trial's noise stream); the world's servo gains are already in
+    the model (`mjgolf.world.apply_model`), while the plan's feed-forward uses the nominal ones. The
+    strike's velocity-loop calibration and command delay belong to the paper's velocity-servo strike and
+    do not act on this position-servo stroke (a delay of the whole plan only shifts it in time)."""
 
     def __init__(self, ctx: TrialContext, plan: StrokePlan, monitor: LimitMonitor) -> None:
         self.ctx, self.plan, self.monitor = ctx, plan, monitor
@@ -41,11 +48,19 @@ class StrokeRunner:
         self.k = 0
         self.head, self.ball = m.geom("club_head").id, m.geom("ball").id
         self.ball_dof = int(m.jnt_dofadr[m.joint("ball").id])
+        self.arm = np.array([m.actuator(a).id for a in world.ARM_ACTUATORS])
+        p = ctx.perturbation
+        self.noise = None
+        if p is not None and not (p.q_noise == 0.0 and p.qd_noise == 0.0):
+            rng = ctx.noise if ctx.noise is not None else p.noise_rng()
+            self.noise = world.ServoNoise(m, self.arm, p, rng)
 
     def control(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set the next row's control (the judge's per-step callback, and `until_launch`'s)."""
         self.monitor.observe(model, data)
         data.ctrl[:] = self.plan.ctrl[min(self.k, len(self.plan.ctrl) - 1)]
+        if self.noise is not None:
+            data.ctrl[self.arm] = self.noise(data, data.ctrl[self.arm])
         self.k += 1
 
     def _touching(self, data: mujoco.MjData) -> bool:
