@@ -147,6 +147,9 @@ class PracticeRig:
         m.geom_solref[self.club] = sd.solref
         m.geom_solimp[self.club] = sd.solimp
         f = ball.mass / self.mass0
+        # the ball is a free root body; its derived constants (subtree mass, ...) are not recomputed:
+        # mj_setConst would move a practice launch by about 2e-4 m/s (measured for a 0.5 % heavier ball),
+        # a hundredth of the strike's own scatter at `realistic`
         m.body_mass[self.ball_body] = ball.mass
         m.body_inertia[self.ball_body] = self.inertia0 * f
         m.geom_pos[self.tee, 2] = self.tee_z0 + ball.offset[2]
