@@ -90,6 +90,7 @@ def test_sampler_covers_the_court_launches(first):
     assert np.all((s["mean"] > lo) & (s["mean"] < hi))
 
 
+@pytest.mark.slow
 def test_same_seed_gives_identical_dataset(first, tmp_path, capsys):
     rc, _, _ = _run(
         [
@@ -128,6 +129,7 @@ def test_default_out_is_the_cache_folder(cache, capsys):
     assert (folder / "strikes.npz").exists() and str(folder) in out
 
 
+@pytest.mark.slow
 def test_fit_is_called(tmp_path, capsys, monkeypatch):
     store = pytest.importorskip("mjgolf.sysid.store")
     seen = {}
@@ -177,6 +179,7 @@ def test_out_is_a_file(tmp_path, capsys):
     assert rc == 2 and "not a folder" in err
 
 
+@pytest.mark.slow
 def test_subprocess_error_has_no_traceback():
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     p = subprocess.run(

@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # the whole study: a quick contact-fidelity run in every fixture
+
 ROOT = Path(__file__).resolve().parent.parent
 PLOTS = (
     "impact_speed_error_headon.png",
@@ -63,6 +65,7 @@ def _records(results: dict, engine: str, **match: float) -> list[dict]:
 # ------------------------------------------------------------------------------------------ quick run
 
 
+@pytest.mark.slow
 def test_quick_run_writes_report_json_and_plots(quick_run: Path, results: dict) -> None:
     text = (quick_run / "report.md").read_text()
     for heading in (

@@ -98,6 +98,7 @@ def test_strike_perturbations_share_the_world_fields_and_check_their_arguments(c
         collect_randomized(cfg, None, None, 4, level="wild")  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_the_randomised_set_is_its_own_checked_cache_artefact(cfg, nominal, small_set, tmp_path: Path):
     assert dr_dir(cfg) != cache_dir(cfg) and dr_dir(cfg).parent == cache_dir(cfg).parent
     assert dr_dir(cfg, "mild") != dr_dir(cfg)
@@ -136,14 +137,18 @@ def test_the_randomised_set_is_its_own_checked_cache_artefact(cfg, nominal, smal
 def test_best_dr_is_registered_with_its_prepare_hook():
     m = get_method("best+dr")
     assert m.name == "forward+yaw+dr" and m.needs_models and m.prepare is robust.prepare
-    assert get_method("best").prepare is None
+    best = get_method("best")  # forward+yaw+place: its placement model, only for a world apart from the model
+    assert best.prepare is not None and best.prepare_world_only
 
 
+@pytest.mark.slow
 def test_best_dr_runs_a_trial_end_to_end(cfg, small_set, monkeypatch):
     monkeypatch.setattr(robust, "dr_model_for", lambda c: small_set)
     p = world.trial_perturbation("realistic", 5, 0, cfg)
-    rec = run("best+dr", HOLE, cfg, 0, 11, world_cfg=world.apply_config(cfg, p), perturbation=p)
-    base = run("best", HOLE, cfg, 0, 11, world_cfg=world.apply_config(cfg, p), perturbation=p)
+    # the nominal models are prepared (small_set needs them); the randomised model is the small set
+    kw = {"world_cfg": world.apply_config(cfg, p), "perturbation": p, "prepare": False}
+    rec = run("best+dr", HOLE, cfg, 0, 11, **kw)
+    base = run("forward+yaw", HOLE, cfg, 0, 11, **kw)  # the plan best+dr shares, with the nominal model
     assert rec.result in {"success", "short", "long", "left", "right", "bounced_out"}, rec.error
     assert rec.strike is not None and rec.strike.strike_outcome == "ok" and base.strike is not None
     assert rec.plan is not None and rec.v0 is not None

@@ -202,6 +202,7 @@ def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_cli_small_run(tmp_path: Path) -> None:
     out = tmp_path / "tmp"
     proc = run_cli("--method", "oracle", "--n", "3", "--jobs", "1", "--out", str(out))
@@ -230,6 +231,7 @@ def test_cli_small_run(tmp_path: Path) -> None:
     assert f"{k}/3" in md and "19/100" in md and "17/100" in md
 
 
+@pytest.mark.slow
 def test_cli_holes_file_and_overrides(tmp_path: Path) -> None:
     (tmp_path / "h.csv").write_text("x,y\n8.0,0.0\n")
     out = tmp_path / "run"
@@ -278,6 +280,7 @@ def _bad_holes(tmp_path: Path, text: str) -> str:
         (lambda t: ["--n", "abc"], "invalid int"),
     ],
 )
+@pytest.mark.slow
 def test_cli_bad_input(tmp_path: Path, args, needle: str) -> None:
     out = tmp_path / "out"
     argv = args(tmp_path)
@@ -301,6 +304,7 @@ def test_cli_refuses_existing_folder_without_resume(full_run: Path) -> None:
     assert read_lines(full_run / "results.jsonl") == before
 
 
+@pytest.mark.slow
 def test_cli_resume_after_interruption(full_run: Path, tmp_path: Path) -> None:
     """Simulated interruption: 2 finished trials and a torn third line; resume completes the run."""
     run = tmp_path / "run"
@@ -352,6 +356,7 @@ def test_cli_resume_refuses_changed_holes(full_run: Path, tmp_path: Path) -> Non
     assert proc.returncode == 2 and "holes" in proc.stderr
 
 
+@pytest.mark.slow
 def test_cli_resume_extend_grows_a_seeded_run(full_run: Path, tmp_path: Path) -> None:
     """A 2-hole run grown with --resume --extend --n 4 keeps its 2 trials verbatim and ends with the
     summary of the uninterrupted 4-hole run; without --extend the larger --n is refused."""
@@ -377,6 +382,7 @@ def test_cli_resume_extend_grows_a_seeded_run(full_run: Path, tmp_path: Path) ->
     assert np.array_equal(read_holes_csv(run / "holes.csv", paper), read_holes_csv(full_run / "holes.csv", paper))
 
 
+@pytest.mark.slow
 def test_cli_extend_is_refused_without_resume_or_for_a_holes_file(full_run: Path, tmp_path: Path) -> None:
     proc = run_cli("--extend", "--method", "oracle", "--n", "2", "--out", str(tmp_path / "x"))
     assert proc.returncode == 2 and "--extend needs --resume" in proc.stderr and not (tmp_path / "x").exists()
@@ -388,6 +394,7 @@ def test_cli_extend_is_refused_without_resume_or_for_a_holes_file(full_run: Path
     assert proc.returncode == 2 and "holes" in proc.stderr and len(read_lines(run / "results.jsonl")) == 2
 
 
+@pytest.mark.slow
 def test_cli_sigterm_then_resume_with_two_jobs(full_run: Path, tmp_path: Path) -> None:
     """A real interruption (SIGTERM while trials run on 2 worker processes), then --resume with 2 jobs
     gives the summary of the uninterrupted in-process run."""

@@ -69,6 +69,7 @@ def _one_line_error(exc: pytest.ExceptionInfo[DatasetError], name: str) -> str:
     return msg
 
 
+@pytest.mark.slow
 def test_the_built_set_loads(folder: Path) -> None:
     m = store.load_models(CFG)
     assert m.folder == folder and len(m.dataset) == N and m.config_key == CFG.key()
@@ -76,6 +77,7 @@ def test_the_built_set_loads(folder: Path) -> None:
     assert np.array_equal(m.standoff.q, np.asarray(m.dataset.meta["q_standoff"]))
 
 
+@pytest.mark.slow
 def test_interrupt_between_dataset_and_fit_keeps_the_old_set(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     before = store.load_models(CFG).dataset_hash
 
@@ -105,6 +107,7 @@ def test_interrupt_of_a_first_collection_leaves_nothing(tmp_path: Path, monkeypa
         store.load_models(CFG)
 
 
+@pytest.mark.slow
 def test_interrupt_between_the_renames_is_recovered(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     before = store.load_models(CFG).dataset_hash
     aside = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.old-"))
@@ -116,6 +119,7 @@ def test_interrupt_between_the_renames_is_recovered(folder: Path, monkeypatch: p
     assert store.load_models(CFG).dataset_hash == before
 
 
+@pytest.mark.slow
 def test_a_model_from_another_config_is_refused_then_refitted(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     d = json.loads((folder / "ransac.json").read_text())
     d["fitted_on"]["config_key"] = get_preset("regulation").key()  # what the regulation cache's file records
@@ -169,6 +173,7 @@ def test_garbage_in_each_artefact_gives_a_clean_error(folder: Path, name: str, c
         assert "strike code" not in msg
 
 
+@pytest.mark.slow
 def test_garbage_is_rebuilt_by_prepare_models(folder: Path) -> None:
     (folder / "forward.json").write_text("[]")
     (folder / "mlp.npz").write_text("{not a zip}")
@@ -176,6 +181,7 @@ def test_garbage_is_rebuilt_by_prepare_models(folder: Path) -> None:
     store.load_models(CFG)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["sampler.json", "standoff.json"])
 def test_list_in_sampler_or_standoff_is_redone(folder: Path, name: str) -> None:
     (folder / name).write_text("[]")
@@ -212,6 +218,7 @@ def test_read_only_cache_loads(folder: Path, monkeypatch: pytest.MonkeyPatch) ->
     assert store.prepare_models(CFG, log=lambda s: None) == folder  # valid: no lock, no write
 
 
+@pytest.mark.slow
 def test_read_only_cache_serves_the_robot_methods(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """``--method ransac,best`` on a read-only cache: the parent's preparation and the trials only read it."""
     _make_read_only(str(folder.parent), monkeypatch)

@@ -209,6 +209,7 @@ def _alive(pid: int) -> bool:
     return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_an_eval_within_two_seconds(tmp_path: Path) -> None:
     proc, out = _start(tmp_path, 40)
     t0 = time.monotonic()
@@ -218,6 +219,7 @@ def test_ctrl_c_stops_an_eval_within_two_seconds(tmp_path: Path) -> None:
     assert proc.returncode == 130 and "Traceback" not in err and "--resume" in err
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_killing_the_parent_ends_its_workers(tmp_path: Path) -> None:
     proc, _ = _start(tmp_path, 40)

@@ -48,6 +48,7 @@ def nominal(cfg) -> TrialRecord:
     return run("best", HOLE, cfg, 0, 11)
 
 
+@pytest.mark.slow
 def test_identity_world_is_the_plain_trial(cfg, nominal):
     rec = run("best", HOLE, cfg, 0, 11, world_cfg=cfg)
     assert rec.perturbation is not None and rec.perturbation.level == "none"
@@ -55,6 +56,7 @@ def test_identity_world_is_the_plain_trial(cfg, nominal):
     assert TrialRecord.from_json(rec.to_json()) == rec
 
 
+@pytest.mark.slow
 def test_world_set_changes_the_world_not_the_models(cfg, nominal):
     models_before = models_for(cfg)
     fm_coef = models_before.forward.coef.copy()
@@ -81,6 +83,7 @@ def test_eval_perturbations_are_per_trial_and_reproducible(cfg):
     assert plain.world_cfg is None and plain.perturbation(0) is None
 
 
+@pytest.mark.slow
 def test_bad_mismatch_level_is_one_line_and_writes_nothing(tmp_path: Path):
     out = tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -109,6 +112,7 @@ def test_resume_refuses_other_world_flags(tmp_path: Path):
         mjeval.plan_run(args)
 
 
+@pytest.mark.slow
 def test_practice_leaves_the_real_state_and_is_recorded(cfg, monkeypatch):
     seen: list[tuple[bool, PracticeInfo]] = []
     adjust = mpractice.practice_adjust(mpractice.yaw_forward)
@@ -139,5 +143,5 @@ def test_practice_leaves_the_real_state_and_is_recorded(cfg, monkeypatch):
 
 def test_best_practice_is_registered():
     m = get_method("best+practice")
-    assert m.name == "forward+yaw+practice" and m.needs_models
+    assert m.name == "forward+yaw+place+practice" and m.needs_models
     assert dataclasses.is_dataclass(PracticeInfo)

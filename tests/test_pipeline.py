@@ -26,6 +26,7 @@ def cache(tmp_path_factory):
         os.environ["MJGOLF_CACHE"] = old
 
 
+@pytest.mark.slow
 def test_best_method_holes_the_ball_with_an_accurate_launch(cache):
     from mjgolf.trial import run_trial
 
@@ -42,6 +43,7 @@ def test_best_method_holes_the_ball_with_an_accurate_launch(cache):
     assert sum(r["result"] == "success" for r in records) >= 3
 
 
+@pytest.mark.slow
 def test_paper_method_records_the_strike(cache):
     from mjgolf.trial import run_trial
 
@@ -69,6 +71,7 @@ def test_failure_classes():
     assert failure_class(Outcome.SHORT, None, v0) == FailureClass.INACCURATE_LAUNCH  # the oracle's misses
 
 
+@pytest.mark.slow
 def test_models_fitted_by_other_fitting_code_are_refitted(cache):
     import json
 

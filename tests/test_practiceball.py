@@ -203,6 +203,7 @@ def nominal():
     return load_models(CFG)
 
 
+@pytest.mark.slow
 def test_placement_model_predicts_the_simulated_shift(nominal, setup):
     """Fitted on batched strikes with the placement varied, the model predicts the launch shift of a ball
     1.5 mm off along and across the shot, struck alone in the strike scene."""
@@ -227,6 +228,7 @@ def test_placement_model_predicts_the_simulated_shift(nominal, setup):
     assert np.linalg.norm(launch(dataclasses.replace(base, tee_offset=(1.5e-3, 0.0))) - v0) > 0.2
 
 
+@pytest.mark.slow
 def test_best_is_forward_yaw_in_the_models_own_world(nominal):
     """Without a world apart from the model the placement is nominal and exact: `best` plays `forward+yaw`'s
     trial record for record."""

@@ -298,6 +298,7 @@ def test_trajectory_is_minimum_time_within_the_speed_limits(plan, scene):
 # acceptance: plan and execute in the trial scene
 
 
+@pytest.mark.slow
 def test_plan_and_execute_meet_the_acceptance_numbers(cfg, shooter):
     for p_hole in court_holes(cfg, N_HOLES, seed=2024):
         trial = build_scene(cfg, (float(p_hole[0]), float(p_hole[1])))

@@ -80,6 +80,7 @@ def test_local_forward_is_the_inversions_prediction():
     assert not np.allclose(local.local_forward(model, target, cmd.psi + 0.1, cmd.qdot)(cmd.qdot), target, atol=1e-2)
 
 
+@pytest.mark.slow
 def test_regulation_court_launch_is_realised_within_the_cup_tolerance():
     """A small band dataset (5 x 5 court anchors, 4000 strikes); court holes off the anchors' grid."""
     cfg = get_preset("regulation")
@@ -123,9 +124,9 @@ def test_local_model_file_round_trip_and_damage(tmp_path: Path) -> None:
 
 def test_best_is_local_yaw_on_regulation_only() -> None:
     assert resolve("best", "regulation") == "local+yaw"
-    assert resolve("best", "paper") == "forward+yaw"
+    assert resolve("best", "paper") == "forward+yaw+place"
     assert get_method("best", "regulation") is METHODS["local+yaw"]
     assert resolve("ransac", "regulation") == "ransac"
-    # the practice loop follows best: on local+yaw (regulation), on forward+yaw (paper)
+    # the practice loop follows best: on local+yaw (regulation), on forward+yaw+place (paper)
     assert get_method("best+practice", "regulation") is METHODS["local+yaw+practice"]
-    assert resolve("best+practice", "paper") == "forward+yaw+practice"
+    assert resolve("best+practice", "paper") == "forward+yaw+place+practice"

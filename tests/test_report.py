@@ -227,6 +227,7 @@ def _eval(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_eval_run_writes_report(tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = _eval("--method", "oracle", "--n", "2", "--jobs", "1", "--out", str(out))

@@ -366,12 +366,14 @@ def mjx_result(setup, commands, sharded_run):
     return be, be.run(commands)
 
 
+@pytest.mark.slow
 def test_mjx_put_model_accepts_the_strike_scene(setup):
     mjx = pytest.importorskip("mujoco.mjx")
     mx = mjx.put_model(setup.model)
     assert mx.ngeom == setup.model.ngeom
 
 
+@pytest.mark.slow
 def test_mjx_agrees_with_cpu(cpu, commands, mjx_result):
     be, res = mjx_result
     ref = cpu.run(commands)
@@ -383,6 +385,7 @@ def test_mjx_agrees_with_cpu(cpu, commands, mjx_result):
     assert be.compile_time > 0
 
 
+@pytest.mark.slow
 def test_mjx_sharded_equals_single_device(sharded_run, mjx_result):
     proc, out = sharded_run
     stdout, stderr = proc.communicate(timeout=600)

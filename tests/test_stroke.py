@@ -42,7 +42,7 @@ def test_robot_group_keeps_the_paper_keys_and_checks_the_mode():
 
 def test_methods_per_mode():
     assert get_method("best", "paper", "datasheet").name == "swing"
-    assert get_method("best", "paper").name == "forward+yaw"
+    assert get_method("best", "paper").name == "forward+yaw+place"
     with pytest.raises(ConfigError, match="does not run with robot.limits=datasheet"):
         get_method("ransac", "paper", "datasheet")
     with pytest.raises(ConfigError, match="needs robot.limits=datasheet"):
@@ -67,6 +67,7 @@ def test_ring_tee_holds_the_ball_and_touches_it_at_its_tips(cfg):
     assert np.linalg.norm(d.qpos[q : q + 3] - c) < 2e-3  # still on the tee after 1 s
 
 
+@pytest.mark.slow
 def test_impact_pose_matches_forward_kinematics(st, cfg):
     """The IK pose puts the face centre at the contact point, the normal along n, the shaft across the plane."""
     for elev, az in ((74.0, 0.0), (72.0, 8.0), (76.0, -9.0)):
@@ -120,6 +121,7 @@ def test_swing_model_fits_and_inverts_a_quadratic():
     np.testing.assert_allclose(model.predict(cmd), target, atol=1e-8)
 
 
+@pytest.mark.slow
 def test_swing_collection_gives_launches_near_the_command(cfg):
     c, v = swingfit.collect(cfg, n=8, seed=99)
     assert len(c) == 8
@@ -128,6 +130,7 @@ def test_swing_collection_gives_launches_near_the_command(cfg):
     np.testing.assert_array_equal(v, v2)  # deterministic
 
 
+@pytest.mark.slow
 def test_datasheet_trial_holes_within_limits_and_without_contacts(cfg):
     rec = trial.run("swing-nominal", (8.0, 0.0), cfg, 0, 1)
     assert rec.swing is not None
@@ -137,6 +140,7 @@ def test_datasheet_trial_holes_within_limits_and_without_contacts(cfg):
     assert rec.result in (Outcome.SUCCESS, Outcome.SHORT, Outcome.LONG, Outcome.LEFT, Outcome.RIGHT)
 
 
+@pytest.mark.slow
 def test_a_planted_command_over_the_limit_is_classified_not_clipped(cfg, monkeypatch):
     """Swing 1.6x faster than planned: the simulation clamps the torques, the record must say so."""
     original = stroke.Stroke.plan
@@ -182,6 +186,7 @@ def test_monitor_counts_a_club_in_the_ground(cfg):
         (["--set", "robot.limits=datasheet", "--world-set", "ball.mass=0.003"], "not supported with robot.limits"),
     ],
 )
+@pytest.mark.slow
 def test_eval_refuses_a_method_of_the_other_mode_in_one_line(args, message, tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "mjgolf.eval", *args, "--n", "1", "--out", str(tmp_path / "run")],

@@ -96,6 +96,7 @@ def mlp_and_history(data: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[ML
 # ------------------------------------------------------------------------------------------------ RANSAC
 
 
+@pytest.mark.slow
 def test_ransac_recovers_planted_map(ransac: RansacModel, data: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
     v, qdot, bad = data
     assert ransac.coef is not None and ransac.intercept is not None
@@ -138,6 +139,7 @@ def test_ransac_explicit_threshold_and_nonfinite_rows(data: tuple[np.ndarray, np
         RansacModel(residual_threshold=(0.5, -1.0)).fit(v, qdot)  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_ransac_is_deterministic(data: tuple[np.ndarray, np.ndarray, np.ndarray], ransac: RansacModel) -> None:
     v, qdot, _ = data
     again = RansacModel(seed=0)
@@ -145,6 +147,7 @@ def test_ransac_is_deterministic(data: tuple[np.ndarray, np.ndarray, np.ndarray]
     np.testing.assert_array_equal(again.coef, ransac.coef)
 
 
+@pytest.mark.slow
 def test_predict_shapes(ransac: RansacModel, mlp_and_history: tuple[MLPModel, np.ndarray]) -> None:
     mlp, _ = mlp_and_history
     v = V_MEAN + V_STD * np.random.default_rng(5).standard_normal((7, 3))
@@ -179,6 +182,7 @@ def test_mlp_loss_falls_and_fits(
     assert (np.sqrt(np.mean(err**2, axis=0)) < NOISE).all()
 
 
+@pytest.mark.slow
 def test_mlp_beats_linear_on_a_curved_map() -> None:
     """With a quadratic term in qdot1 the MLP fits better than the linear RANSAC model."""
     v, qdot, bad = planted(3000, seed=4, outlier_frac=0.0, quad=0.5)
@@ -192,6 +196,7 @@ def test_mlp_beats_linear_on_a_curved_map() -> None:
     assert rms_mlp < 0.5 * rms_lin, (rms_mlp, rms_lin)
 
 
+@pytest.mark.slow
 def test_mlp_is_deterministic(data: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
     v, qdot, bad = data
     a, b = MLPModel(seed=7, iterations=200), MLPModel(seed=7, iterations=200)
@@ -202,6 +207,7 @@ def test_mlp_is_deterministic(data: tuple[np.ndarray, np.ndarray, np.ndarray]) -
     assert not np.array_equal(a.weights[0], c.weights[0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("batch_size", [64, None])
 def test_mlp_training_in_chunks_is_bit_identical_to_one_scan(
     data: tuple[np.ndarray, np.ndarray, np.ndarray], monkeypatch: pytest.MonkeyPatch, batch_size: int | None
@@ -306,6 +312,7 @@ def test_corrupt_and_mismatched_files_raise(
 # ------------------------------------------------------------------------------------ fit_models & co
 
 
+@pytest.mark.slow
 def test_fit_models(tmp_path: Path) -> None:
     ds, bad = planted_dataset(3000, seed=2)
     report = fit_models(ds, tmp_path / "sysid", seed=0, iterations=1500)
@@ -383,6 +390,7 @@ def _plot_module() -> ModuleType:
     return module
 
 
+@pytest.mark.slow
 def test_plot_sysid_writes_png(tmp_path: Path, ransac: RansacModel) -> None:
     plot = _plot_module()
     ds, _ = planted_dataset(600, seed=3)

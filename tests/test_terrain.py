@@ -93,6 +93,7 @@ def _drop_in_hole(cfg, hole_xy, offset, seconds=4.0):
     return scene, data.qpos[qa : qa + 3].copy(), float(np.linalg.norm(data.qvel[da : da + 3]))
 
 
+@pytest.mark.slow
 def test_ball_dropped_above_twenty_random_holes_rests_in_the_cup():
     """Physics, not a geometric check: the ball rolls down the funnel and rests on the cup floor."""
     cfg = get_preset("paper")

@@ -227,6 +227,7 @@ def test_render_twin_matches_model() -> None:
 # ------------------------------------------------------------------------------------------ eval --video
 
 
+@pytest.mark.slow
 def test_eval_video_option(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "run"
     proc = subprocess.run(
