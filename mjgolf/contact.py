@@ -41,6 +41,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -49,7 +50,8 @@ import mujoco
 import numpy as np
 import scipy.optimize
 
-from mjgolf.cache import cache_root, write_json
+from mjgolf.cache import cache_root, file_digest, write_json
+from mjgolf.config import Config
 
 CLUB_WIDTH = 0.05  # m, impedance ramp of the club-ball contact: deeper than any penetration
 SOLIMP_CLUB = (1e-4, 0.999, CLUB_WIDTH, 0.5, 1.0)  # linear ramp from d_min at first touch to d_max
@@ -59,6 +61,7 @@ N_PHASES = 12  # onset phases the calibration averages over
 _LEMNISCATE = 1.3110287771460599  # integral_0^1 dx / sqrt(1 - x^4)
 CLUB_REF = (0.25, 0.002, 0.06)  # head mass (kg), ball mass (kg), radius (m) of the club calibration's impact
 CALIBRATION_DIR = "contact"  # folder of the on-disk calibrations under the cache root
+TERRAIN_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)  # the terrain contacts' impedance
 CALIBRATION_VERSION = 1  # bump when a calibration's procedure changes (invalidates the disk cache)
 
 
@@ -103,24 +106,105 @@ def _calibration_path(kind: str, key: tuple[Any, ...]) -> Path:
     return cache_root() / CALIBRATION_DIR / f"{kind}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.json"
 
 
-def _disk_cached(kind: str, key: tuple[Any, ...], compute: Callable[[], SpringDamper]) -> SpringDamper:
-    """`compute()` memoised on disk (`_calibration_path`); an unreadable or foreign file is recomputed.
-    A read-only cache is used as is (a failed write is ignored: the value is still correct)."""
-    path = _calibration_path(kind, key)
-    want = json.loads(json.dumps(_plain(key)))
+def _check_digest(kind: str, key: Any, value: Any) -> str:
+    """sha256 of a calibration entry (version, kind, key, value): stored in the file and checked on load."""
+    return hashlib.sha256(json.dumps([CALIBRATION_VERSION, kind, key, value]).encode()).hexdigest()
+
+
+def _read_calibration(path: Path, kind: str, want: Any) -> SpringDamper | None:
+    """The calibration stored in `path` if it is one of `kind` for the inputs `want`, unedited (its digest)
+    and consistent with those inputs (`_consistent`); else None (it is then recomputed)."""
     try:
         obj = json.loads(path.read_text())
-        if obj.get("key") == want and obj.get("version") == CALIBRATION_VERSION:
-            v = obj["value"]
-            return SpringDamper(float(v[0]), float(v[1]), tuple(map(float, v[2])), tuple(map(float, v[3])), float(v[4]))
+        if not isinstance(obj, dict) or obj.get("key") != want or obj.get("version") != CALIBRATION_VERSION:
+            return None
+        v = obj["value"]
+        if obj.get("check") != _check_digest(kind, want, v):
+            return None
+        sd = SpringDamper(float(v[0]), float(v[1]), tuple(map(float, v[2])), tuple(map(float, v[3])), float(v[4]))
     except (OSError, ValueError, KeyError, TypeError, IndexError):
-        pass
+        return None
+    return sd if _consistent(kind, want, sd) else None
+
+
+def _consistent(kind: str, key: Any, sd: SpringDamper) -> bool:
+    """Whether `sd` is what the calibration of `kind` gives for its inputs `key` in the parts that follow
+    from them in closed form (the club's stiffness and solimp, the terrain's time constant and the
+    stiffness and damping of its damping ratio); the measured restitution must be finite and >= 0."""
+    if not (math.isfinite(sd.restitution) and sd.restitution >= 0.0) or len(sd.solref) != 2 or len(sd.solimp) != 5:
+        return False
+    timestep = float(key[1])
+    if kind == "club":
+        k = _club_stiffness(timestep)
+        return sd.stiffness == k and sd.solref == (-k, -sd.damping) and sd.solimp == SOLIMP_CLUB
+    timeconst, zeta = sd.solref
+    if timeconst != 4.0 * timestep or not zeta > 0.0:
+        return False
+    omega = 1.0 / (timeconst * zeta)
+    return sd.stiffness == omega**2 and sd.damping == 2 * zeta * omega and sd.solimp == TERRAIN_SOLIMP
+
+
+def _disk_cached(kind: str, key: tuple[Any, ...], compute: Callable[[], SpringDamper]) -> SpringDamper:
+    """`compute()` memoised on disk (`_calibration_path`); an unreadable, foreign, edited or inconsistent
+    file is recomputed (`_read_calibration`). A read-only cache is used as is (a failed write is ignored:
+    the value is still correct)."""
+    path = _calibration_path(kind, key)
+    want = json.loads(json.dumps(_plain(key)))
+    sd = _read_calibration(path, kind, want)
+    if sd is not None:
+        return sd
     sd = compute()
+    value = _plain(tuple(sd))
+    entry = {"version": CALIBRATION_VERSION, "kind": kind, "key": want, "value": value}
     try:
-        write_json(path, {"version": CALIBRATION_VERSION, "kind": kind, "key": want, "value": _plain(tuple(sd))})
+        write_json(path, {**entry, "check": _check_digest(kind, want, value)})
     except OSError:
         pass
     return sd
+
+
+def calibration_digests(cfg: Config) -> dict[str, str]:
+    """The contact calibrations a scene of `cfg` uses (club-ball, terrain, tee), calibrated first where
+    needed: file name under `CALIBRATION_DIR` -> sha256 of the file (``unwritten`` where it could not be
+    written: a read-only cache)."""
+    club_ball_contact(*club_args(cfg))
+    paths = [_calibration_path("club", _club_key(*club_args(cfg)))]
+    for args in terrain_args(cfg):
+        terrain_contact(*args)
+        paths.append(_calibration_path("terrain", _terrain_key(*args)))
+    out = {}
+    for path in paths:
+        try:
+            out[path.name] = file_digest(path)
+        except OSError:
+            out[path.name] = "unwritten"
+    return dict(sorted(out.items()))
+
+
+def club_args(cfg: Config) -> tuple[float, float]:
+    """The inputs of the club-ball calibration of a scene of `cfg`: restitution and time step."""
+    return cfg.ball.restitution, cfg.sim.timestep
+
+
+def terrain_args(cfg: Config) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+    """The `terrain_contact` inputs of a scene of `cfg`: the ground's (`mjgolf.scene`), then the tee's
+    (the post and the ring tee: condim 1, no friction)."""
+    b, t = cfg.ball, cfg.terrain
+    friction = (t.friction, 0.005, t.rolling_friction)
+    ground = (t.restitution, cfg.sim.timestep, b.radius, b.mass, 6, friction, t.resolution)
+    tee = (t.restitution, cfg.sim.timestep, b.radius, b.mass, 1, (0.0, 0.0, 0.0), t.resolution)
+    return ground, tee
+
+
+def _club_key(restitution: float, timestep: float) -> tuple[float, float]:
+    return float(restitution), float(timestep)
+
+
+def _terrain_key(
+    restitution: float, timestep: float, radius: float, mass: float, condim: int, friction: Any, cell: float
+) -> tuple[Any, ...]:
+    key = (float(restitution), float(timestep), float(radius), float(mass), int(condim), *map(float, friction))
+    return (*key, float(cell))
 
 
 def _plain(x: Any) -> Any:
@@ -158,9 +242,8 @@ def club_ball_contact(
 
 @functools.lru_cache(maxsize=256)
 def _club_ball_contact(restitution: float, timestep: float) -> SpringDamper:
-    return _disk_cached(
-        "club", (restitution, timestep), lambda: _as_spring_damper(_calibrate_club(restitution, timestep, *CLUB_REF))
-    )
+    key = _club_key(restitution, timestep)
+    return _disk_cached("club", key, lambda: _as_spring_damper(_calibrate_club(restitution, timestep, *CLUB_REF)))
 
 
 def _calibrate_club(restitution: float, timestep: float, m_head: float, m_ball: float, radius: float) -> SpringDamper:
@@ -172,8 +255,8 @@ def _calibrate_club(restitution: float, timestep: float, m_head: float, m_ball: 
     restitution averaged over `N_PHASES` onset phases equals the target; ``restitution`` of the
     result is that mean.
     """
-    cubic = 2.0 * (2.0 * _LEMNISCATE / (N_CONTACT * timestep * np.sqrt(V_REF))) ** 4
-    k = cubic * CLUB_WIDTH**2
+    cubic = _club_cubic(timestep)
+    k = _club_stiffness(timestep)
 
     def e_of(b: float) -> float:
         xml = _impact_xml(timestep, (-k, -b), SOLIMP_CLUB, m_head, m_ball, radius)
@@ -181,6 +264,16 @@ def _calibrate_club(restitution: float, timestep: float, m_head: float, m_ball: 
 
     b, e = _solve_decreasing(e_of, restitution, 0.0, float(np.sqrt(cubic) * CLUB_WIDTH))  # B / sqrt(K) in [0, 1]
     return SpringDamper(k, b, (-k, -b), SOLIMP_CLUB, e)
+
+
+def _club_cubic(timestep: float) -> float:
+    """K of the cubic law whose free contact lasts `N_CONTACT` steps at `V_REF` (see `_calibrate_club`)."""
+    return 2.0 * (2.0 * _LEMNISCATE / (N_CONTACT * timestep * np.sqrt(V_REF))) ** 4
+
+
+def _club_stiffness(timestep: float) -> float:
+    """The club-ball solref stiffness k = K w^2 at `timestep`."""
+    return _club_cubic(timestep) * CLUB_WIDTH**2
 
 
 def _solve_decreasing(
@@ -257,8 +350,7 @@ def terrain_contact(
     allowed; a target below what a damping ratio of 10 reaches keeps that value. Memoised in-process and
     on disk, keyed by every input.
     """
-    key = (float(restitution), float(timestep), float(radius), float(mass), int(condim), *map(float, friction))
-    key = (*key, float(cell))
+    key = _terrain_key(restitution, timestep, radius, mass, condim, friction, cell)
     return _disk_cached(
         "terrain",
         key,
@@ -295,4 +387,4 @@ def _calibrate_terrain(
             hi = z
     zeta = 0.5 * (lo + hi)
     omega = 1.0 / (timeconst * zeta)
-    return SpringDamper(omega**2, 2 * zeta * omega, (timeconst, zeta), (0.99, 0.999, 0.001, 0.5, 2.0), e_of(zeta))
+    return SpringDamper(omega**2, 2 * zeta * omega, (timeconst, zeta), TERRAIN_SOLIMP, e_of(zeta))

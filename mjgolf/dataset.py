@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from mjgolf.cache import atomic_write, read_json, write_json
+from mjgolf.cache import atomic_write, file_digest, read_json, write_json
 from mjgolf.errors import DatasetError
 
 OUTCOMES = ("ok", "no_contact", "double_hit")
@@ -45,10 +45,12 @@ class StrikeDataset:
         return self.outcome == OK
 
     def save(self, folder: str | Path) -> Path:
-        """Write ``strikes.npz`` and ``meta.json`` into `folder`, each atomically."""
+        """Write ``strikes.npz`` and ``meta.json`` into `folder`, each atomically; the meta records the sha256
+        of the ``strikes.npz`` it describes (``strikes_sha256``)."""
         folder = Path(folder)
         arrays = {"qdot": self.qdot, "v_ball": self.v_ball, "outcome": self.outcome, **self.extras}
         atomic_write(folder / "strikes.npz", lambda f: np.savez(f, **arrays))
+        self.meta["strikes_sha256"] = file_digest(folder / "strikes.npz")
         write_json(folder / "meta.json", self.meta, indent=2, sort_keys=True)
         return folder
 

@@ -58,12 +58,21 @@ from typing import Any
 from tqdm import tqdm
 
 from mjgolf import __version__, report, world
-from mjgolf.cli import ArgumentParser, run_cli
+from mjgolf.cli import ArgumentParser, describe_os_error, run_cli
 from mjgolf.config import Config, get_preset, parse_overrides
 from mjgolf.errors import ConfigError, EnvironmentFault, RunFolderError, RunWriteError, WorkerDied
 from mjgolf.holes import read_holes_csv, sample_holes, write_holes_csv
+from mjgolf.provenance import DIGEST_NAME, chain, holes_digest, record_provenance, run_provenance
 from mjgolf.record import TrialRecord
-from mjgolf.runfolder import RunPlan, check_resumable, read_results, write_atomic
+from mjgolf.runfolder import (
+    RunPlan,
+    chain_values,
+    check_provenance,
+    check_resumable,
+    read_results,
+    run_meta,
+    write_atomic,
+)
 from mjgolf.stats import method_summary, wilson_interval
 from mjgolf.trial import get_method, method_names, prepare_method, trial_seed
 from mjgolf.workers import INTERRUPT, Task, execute
@@ -123,6 +132,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --resume and a larger --n: add holes to a seeded run (its holes stay the first rows)",
     )
     ap.add_argument(
+        "--accept-changes",
+        action="store_true",
+        help="with --resume: continue although the code or the cached models changed since the run started "
+        "(recorded in config.json; each record names what it was planned with)",
+    )
+    ap.add_argument(
         "--video",
         type=int,
         default=0,
@@ -178,6 +193,8 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
     stored: dict[str, Any] | None = None
     if getattr(args, "extend", False) and not args.resume:
         raise ConfigError("--extend needs --resume (it grows an existing run folder)")
+    if getattr(args, "accept_changes", False) and not args.resume:
+        raise ConfigError("--accept-changes needs --resume (it continues an existing run)")
     if args.resume:
         if args.out is None:
             raise RunFolderError("--resume needs --out DIR, the run folder to complete")
@@ -247,7 +264,22 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
         "world_set": list(world_sets),
         "mismatch": mismatch,
     }
-    plan = RunPlan(out, cfg, methods, holes, seed, bool(args.resume), int(jobs), run_args, video, world_cfg, mismatch)
+    accept = bool(getattr(args, "accept_changes", False))
+    plan = RunPlan(
+        out,
+        cfg,
+        methods,
+        holes,
+        seed,
+        bool(args.resume),
+        int(jobs),
+        run_args,
+        video,
+        world_cfg,
+        mismatch,
+        stored,
+        accept,
+    )
     if stored is not None:
         check_resumable(plan, stored, extend=bool(getattr(args, "extend", False)))
     return plan
@@ -308,16 +340,17 @@ def run_plan(plan: RunPlan, progress: bool | None = None) -> dict[str, Any]:
             # the sysid models, then the method's own artefacts (best+dr's randomised model, the datasheet
             # swing's model, the placement model)
             prepare_method(m, plan.cfg, world_apart)
+        prov = run_provenance(plan.cfg, plan.methods, plan.world_cfg)
     except OSError as exc:
-        where = f"{exc.filename}: " if exc.filename else ""
-        raise EnvironmentFault(f"cannot prepare the sysid models: {where}{exc.strerror or exc}") from None
+        raise EnvironmentFault(f"cannot prepare the sysid models: {describe_os_error(exc)}") from None
+    changes = check_provenance(plan, prov)
     created = not plan.resume and not plan.out.exists()
     try:
         if not plan.resume:
             plan.out.mkdir(parents=True, exist_ok=True)
         lock = _lock_folder(plan.out)
         try:
-            return _run_locked(plan, progress)
+            return _run_locked(plan, progress, prov, changes)
         finally:
             lock.close()
     except OSError as exc:
@@ -325,6 +358,10 @@ def run_plan(plan: RunPlan, progress: bool | None = None) -> dict[str, Any]:
             _remove_new_folder(plan.out)
         name = exc.filename if exc.filename is not None else plan.out
         raise RunWriteError(f"cannot write run folder {plan.out}: {name}: {exc.strerror or exc}") from None
+    except Exception:
+        if created:
+            _remove_new_folder(plan.out)  # a refused run leaves no folder
+        raise
 
 
 def _remove_new_folder(out: Path) -> None:
@@ -339,29 +376,15 @@ def _remove_new_folder(out: Path) -> None:
         pass  # best effort: the error that brought us here is reported
 
 
-def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
+def _run_locked(plan: RunPlan, progress: bool | None, prov: dict[str, Any], changes: list[str]) -> dict[str, Any]:
     out = plan.out
-    meta: dict[str, Any] | None = None  # a new run's config.json, or a grown one's (--extend, checked in plan_run)
-    if not plan.resume:
-        meta = {
-            "config": plan.cfg.to_dict(),
-            "config_key": plan.cfg.key(),
-            "run": plan.run_args,
-            "jobs": plan.jobs,
-            "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-            "argv": sys.argv[1:],
-            "mjgolf_version": __version__,
-        }
-    elif len(read_holes_csv(out / "holes.csv", plan.cfg)) < len(plan.holes):
-        meta = _load_json(out / "config.json")
-        meta["run"]["n"] = len(plan.holes)
-        meta.setdefault("extended", []).append(
-            {"n": len(plan.holes), "utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
-        )
-    if meta is not None:
+    meta, write_holes = run_meta(plan, prov, changes, __version__)
+    done = read_results(plan, plan.stored)  # validated before anything is rewritten
+    if write_holes:
         write_holes_csv(out / "holes.csv", plan.holes)
+    meta["holes_sha256"] = holes_digest(out / "holes.csv")
+    if meta != plan.stored:
         write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
-    done = read_results(plan)
     todo = [k for k in plan.keys if k not in done]
     tasks: list[Task] = [
         (
@@ -387,10 +410,16 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
         file=sys.stderr,
         dynamic_ncols=True,
     )
-    with open(out / "results.jsonl", "a") as fh:
+    digest = [(chain_values(_lines(out / "results.jsonl")) or [""])[-1]]
+    with open(out / DIGEST_NAME, "a") as dh, open(out / "results.jsonl", "a") as fh:
 
         def on_record(obj: dict[str, Any]) -> None:
-            fh.write(json.dumps(obj, sort_keys=True) + "\n")
+            obj["provenance"] = record_provenance(prov, obj["method"])
+            line = json.dumps(obj, sort_keys=True)
+            digest[0] = chain(digest[0], line)
+            dh.write(digest[0] + "\n")  # the digest first: an interrupt never leaves a record without one
+            dh.flush()
+            fh.write(line + "\n")
             fh.flush()
             rec = TrialRecord.from_json(obj)
             records[rec.key] = rec
@@ -405,6 +434,11 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
             bar.close()
     report.write_report(out, records.values(), methods=plan.methods)  # summary.md with the figures
     return summary
+
+
+def _lines(path: Path) -> list[str]:
+    """The lines of a run file (none if it does not exist yet)."""
+    return path.read_text().splitlines() if path.exists() else []
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -38,6 +38,7 @@ __all__ = [
     "PerturbationInfo",
     "PracticeInfo",
     "PracticeSwingInfo",
+    "ProvenanceInfo",
     "JudgeResult",
     "Outcome",
     "PlanInfo",
@@ -47,7 +48,9 @@ __all__ = [
     "StrikeInfo",
     "SwingInfo",
     "TrialRecord",
+    "consistency_error",
     "failure_class",
+    "trial_seed",
 ]
 
 
@@ -272,6 +275,18 @@ class SwingInfo:
 
 
 @dataclass(frozen=True)
+class ProvenanceInfo:
+    """What the trial was planned and simulated with (`mjgolf.provenance`): the trial code's fingerprint,
+    the sha256 of the contact calibrations, of the strike dataset (None for a method without sysid
+    models) and of each model file (path below the cache root)."""
+
+    code: str
+    contact: dict[str, str]
+    dataset: str | None
+    models: dict[str, str]
+
+
+@dataclass(frozen=True)
 class TrialRecord:
     """One trial: what was asked, what the method did, and the judge's verdict.
 
@@ -301,6 +316,7 @@ class TrialRecord:
     practice: PracticeInfo | None = _flat()
     perturbation: PerturbationInfo | None = _omit_none()
     swing: SwingInfo | None = _omit_none()
+    provenance: ProvenanceInfo | None = _omit_none()
 
     @property
     def key(self) -> tuple[str, int]:
@@ -333,6 +349,31 @@ def failure_class(result: Outcome, strike: StrikeInfo | None, v0: Vec3 | None) -
         if strike.strike_outcome != "ok" or not speed_ok:
             return FailureClass.BAD_STRIKE
     return FailureClass.INACCURATE_LAUNCH
+
+
+def trial_seed(run_seed: int, index: int) -> int:
+    """The seed of trial `index` of a run with seed `run_seed` (independent streams per trial)."""
+    return int(np.random.SeedSequence([int(run_seed), int(index)]).generate_state(1, dtype=np.uint32)[0])
+
+
+def consistency_error(rec: TrialRecord) -> str | None:
+    """Why the fields of `rec` contradict each other (None: they agree): ``success`` is ``result ==
+    success``, ``failure_class`` is `failure_class` of the result, strike and v0, and a miss distance
+    is finite and >= 0."""
+    if rec.success != (rec.result == Outcome.SUCCESS):
+        return f"success {str(rec.success).lower()} contradicts result {rec.result.value!r}"
+    if rec.failure_class != failure_class(rec.result, rec.strike, rec.v0):
+        return f"failure_class {rec.failure_class.value!r} contradicts its result, strike and v0"
+    d = rec.miss_distance
+    if d is not None and not (math.isfinite(d) and d >= 0.0):
+        return f"miss_distance must be a finite distance >= 0, got {d!r}"
+    if rec.judge is not None and rec.judge.miss_distance < 0.0:
+        return f"judge.miss_distance must be >= 0, got {rec.judge.miss_distance!r}"
+    if rec.judge is not None and rec.judge.success != (rec.judge.result == Outcome.SUCCESS):
+        return f"judge.success contradicts judge.result {rec.judge.result.value!r}"
+    if rec.success and rec.judge is not None and not rec.judge.success:
+        return "success true but the judge's verdict is not a success"
+    return None
 
 
 # ------------------------------------------------------------------------------------------- codec

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from mjgolf.cli import ArgumentParser, describe_os_error, run_cli
-from mjgolf.errors import RunReadError, RunWriteError
+from mjgolf.errors import MjgolfError, RunReadError, RunWriteError
 from mjgolf.figures import FIGURES, draw_figures
 from mjgolf.record import OUTCOME_COLUMNS, RecordError, TrialRecord
 from mjgolf.reportdata import (
@@ -381,8 +381,28 @@ def read_run(run_dir: str | Path) -> list[TrialRecord]:
     return list({r.key: r for r in recs}.values())
 
 
+def checked_run(run_dir: Path) -> tuple[list[TrialRecord], dict[str, Any]]:
+    """The records of an `mjgolf.eval` run folder, validated as ``--resume`` validates them (the run's
+    config, holes and their digest, each record against the run and the record digest), and the
+    ``summary.json`` object recomputed from them; `RunReadError` (one line) for anything that does not
+    belong to the run. Reads only."""
+    from mjgolf import eval as ev  # eval imports this module for its reports
+    from mjgolf.runfolder import read_results  # with eval: the run's own checks
+
+    where = f"cannot report {run_dir}"
+    try:
+        args = ev.build_parser().parse_args(["--resume", "--out", str(run_dir), "--jobs", "1"])
+        plan = ev.plan_run(args)
+        records = list(read_results(plan, plan.stored, rewrite=False, where=where).values())
+    except MjgolfError as exc:
+        msg = str(exc).replace(f"cannot resume {run_dir}", where, 1).replace(" or use a new --out", "")
+        raise RunReadError(msg) from None
+    return records, ev.summarize(plan, records)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``mjgolf report RUN_DIR``: render ``summary.md`` and the figures of a run folder again."""
+    """``mjgolf report RUN_DIR``: check a run folder and render ``summary.json``, ``summary.md`` and the figures
+    of its records again."""
     ap = ArgumentParser(prog=PROG, description=main.__doc__)
     ap.add_argument("run_dir", metavar="RUN_DIR", help="an mjgolf.eval run folder")
     ap.add_argument("--no-figures", action="store_true", help="write summary.md only")
@@ -392,8 +412,10 @@ def main(argv: list[str] | None = None) -> int:
         run_dir = Path(args.run_dir)
         if not (run_dir / "config.json").is_file():
             raise RunReadError(f"{run_dir} is not a run folder ({run_dir / 'config.json'} is missing)")
+        records, summary = checked_run(run_dir)
         try:
-            rep = write_report(run_dir, read_run(run_dir), figures=not args.no_figures)
+            write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
+            rep = write_report(run_dir, records, figures=not args.no_figures)
         except OSError as exc:
             raise RunWriteError(f"cannot write the report in {run_dir}: {describe_os_error(exc)}") from None
         print(rep.summary_md)

@@ -49,9 +49,7 @@ def add_ring_tee(spec: mujoco.MjSpec, cfg: Config, center: np.ndarray) -> None:
     Their contact with the ball is the terrain's (restitution ``terrain.restitution``), like the post's.
     """
     b = cfg.ball
-    sd = contact.terrain_contact(
-        cfg.terrain.restitution, cfg.sim.timestep, b.radius, b.mass, 1, (0.0, 0.0, 0.0), cfg.terrain.resolution
-    )
+    sd = contact.terrain_contact(*contact.terrain_args(cfg)[1])
     common = {"contype": 0, "conaffinity": 1, "condim": 1, "priority": 1, "solref": list(sd.solref)}
     for k, tip in enumerate(tip_positions(b.radius, center)):
         spec.worldbody.add_geom(

@@ -3,9 +3,13 @@ with the requested options, reading its finished records, and atomic writes of i
 
 from __future__ import annotations
 
+import dataclasses
+import datetime as _dt
 import json
 import os
+import stat
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,9 +20,19 @@ from mjgolf import world
 from mjgolf.config import Config
 from mjgolf.errors import RecordError, RunFolderError
 from mjgolf.holes import read_holes_csv
-from mjgolf.record import TrialRecord
+from mjgolf.provenance import DIGEST_NAME, chain, check_chain, holes_digest, provenance_changes, record_provenance
+from mjgolf.record import TrialRecord, consistency_error, trial_seed
 
-__all__ = ["RunPlan", "check_resumable", "read_results", "write_atomic"]
+__all__ = [
+    "RunPlan",
+    "chain_values",
+    "check_provenance",
+    "check_record",
+    "check_resumable",
+    "read_results",
+    "run_meta",
+    "write_atomic",
+]
 
 
 @dataclass(frozen=True)
@@ -36,6 +50,8 @@ class RunPlan:
     video: int = 0  # videos of the trials with index < video (not part of the run's identity)
     world_cfg: Config | None = None  # the trials' world (--world-set); None: no world apart from cfg
     mismatch: str | None = None  # --mismatch level; None: not given
+    stored: dict[str, Any] | None = None  # the stored config.json of a resumed run
+    accept_changes: bool = False  # --accept-changes: resume although the code or the cache changed
 
     def perturbation(self, index: int) -> world.Perturbation | None:
         """The perturbation trial `index` plays under, or None without --world-set / --mismatch."""
@@ -81,6 +97,12 @@ def check_resumable(plan: RunPlan, stored: dict[str, Any], extend: bool = False)
         diffs.append(f"seed (stored {run_meta.get('seed')}, requested {plan.seed})")
     if not (out / "holes.csv").is_file():
         raise RunFolderError(f"cannot resume {out}: {out / 'holes.csv'} is missing")
+    want_holes = stored.get("holes_sha256")
+    if want_holes is not None and holes_digest(out / "holes.csv") != want_holes:
+        raise RunFolderError(
+            f"cannot resume {out}: {out / 'holes.csv'} was changed after mjgolf.eval wrote it (its sha256 is not "
+            "config.json's holes_sha256); restore it or use a new --out"
+        )
     stored_holes = read_holes_csv(out / "holes.csv", plan.cfg) if not diffs else None
     if stored_holes is not None and not (
         stored_holes.shape == plan.holes.shape and np.array_equal(stored_holes, plan.holes)
@@ -98,53 +120,206 @@ def check_resumable(plan: RunPlan, stored: dict[str, Any], extend: bool = False)
         )
 
 
-def read_results(plan: RunPlan) -> dict[tuple[str, int], TrialRecord]:
-    """Finished records of the folder, keyed by (method, index), each checked by `TrialRecord.from_json`.
+def check_provenance(plan: RunPlan, prov: dict[str, Any]) -> list[str]:
+    """On resume: what changed since the run started (empty: nothing); refused unless --accept-changes."""
+    if plan.stored is None or "provenance" not in plan.stored:
+        return []  # a new run, or one from an older mjgolf (it gets the current provenance)
+    changes = provenance_changes(plan.stored["provenance"], prov)
+    if changes and not plan.accept_changes:
+        raise RunFolderError(
+            f"cannot resume {plan.out}: {'; '.join(changes)} changed since the run started; its finished trials "
+            "were planned with the old ones. Use a new --out, or --accept-changes to continue anyway "
+            "(recorded in config.json)"
+        )
+    return changes
 
-    A torn last line (an interrupted write) and duplicates are dropped and the file is rewritten
-    without them; any other invalid line is refused with its number."""
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def _new_meta(plan: RunPlan, prov: dict[str, Any], version: str) -> dict[str, Any]:
+    return {
+        "config": plan.cfg.to_dict(),
+        "config_key": plan.cfg.key(),
+        "run": plan.run_args,
+        "jobs": plan.jobs,
+        "created_utc": _now(),
+        "argv": [a.encode("utf-8", "backslashreplace").decode() for a in sys.argv[1:]],
+        "mjgolf_version": version,
+        "provenance": prov,
+        "digest": DIGEST_NAME,
+    }
+
+
+def run_meta(plan: RunPlan, prov: dict[str, Any], changes: list[str], version: str) -> tuple[dict[str, Any], bool]:
+    """The run's config.json, and whether holes.csv is to be (re)written: a new run's, or the stored one
+    grown (--extend), given the provenance of an older run, or with the accepted changes recorded."""
+    if plan.stored is None:
+        return _new_meta(plan, prov, version), True
+    meta = json.loads(json.dumps(plan.stored))
+    grow = len(read_holes_csv(plan.out / "holes.csv", plan.cfg)) < len(plan.holes)
+    if grow:
+        meta["run"]["n"] = len(plan.holes)
+        meta.setdefault("extended", []).append({"n": len(plan.holes), "utc": _now()})
+    if changes:
+        meta.setdefault("accepted_changes", []).append(
+            {"utc": _now(), "changes": changes, "previous": meta["provenance"]}
+        )
+    if "provenance" not in meta:
+        print(f"mjgolf.eval: note: {plan.out} has no provenance (an older mjgolf); recording it", file=sys.stderr)
+    meta["provenance"] = prov
+    meta.setdefault("digest", DIGEST_NAME)
+    return meta, grow
+
+
+def read_results(
+    plan: RunPlan, meta: Mapping[str, Any] | None = None, rewrite: bool = True, where: str | None = None
+) -> dict[tuple[str, int], TrialRecord]:
+    """Finished records of the folder, keyed by (method, index), each validated (`check_record`) and checked
+    against the record digest (`mjgolf.provenance.check_chain`) and the provenances of `meta` (the run's
+    ``config.json``).
+
+    A torn last line (an interrupted write) and exact duplicate lines are dropped and, with `rewrite`, the
+    file is rewritten without them; a conflicting duplicate or any other invalid line is refused
+    (`RunFolderError`, one line naming the line). A run without a digest (an older mjgolf) gets one for
+    its current lines."""
+    where = where or f"cannot resume {plan.out}"
     path = plan.out / "results.jsonl"
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return {}
-    text = path.read_text()
+    text = _read_text(path, where)
     lines = text.splitlines()
-    wanted = set(plan.keys)
+    torn = bool(lines) and not text.endswith("\n")
+    if torn and not _parses(lines[-1]):
+        lines.pop()  # torn by an interrupt
+    digests = _read_digests(plan.out, where)
+    meta = meta or {}
+    if digests is None and lines and meta.get("digest") == DIGEST_NAME:
+        raise RunFolderError(f"{where}: {plan.out / DIGEST_NAME} is missing, so its records cannot be checked")
+    if digests is not None:
+        check_chain(lines, digests, where)
+    allowed = _allowed_provenance(meta)
     done: dict[tuple[str, int], TrialRecord] = {}
+    first: dict[tuple[str, int], tuple[int, str]] = {}
     keep: list[str] = []
-    dropped = 0
     for lineno, line in enumerate(lines, 1):
-        try:
-            rec = TrialRecord.from_json(json.loads(line))
-        except json.JSONDecodeError:
-            if lineno == len(lines) and not text.endswith("\n"):  # torn by an interrupt
-                dropped += 1
-                continue
-            raise RunFolderError(f"cannot resume {plan.out}: results.jsonl line {lineno} is not JSON") from None
-        except RecordError as exc:
-            raise RunFolderError(
-                f"cannot resume {plan.out}: results.jsonl line {lineno} is not a trial record: {exc}"
-            ) from None
-        if rec.key not in wanted:
-            raise RunFolderError(
-                f"cannot resume {plan.out}: results.jsonl line {lineno} is trial {rec.key}, "
-                "which this run does not contain"
-            )
-        if not np.allclose(rec.hole[:2], plan.holes[rec.index], rtol=0, atol=1e-12):
-            raise RunFolderError(
-                f"cannot resume {plan.out}: results.jsonl line {lineno} has hole "
-                f"{list(rec.hole[:2])}, holes.csv has {plan.holes[rec.index].tolist()} "
-                f"for index {rec.index}"
-            )
+        rec = check_record(plan, line, f"{where}: results.jsonl line {lineno}", allowed)
         if rec.key in done:
-            dropped += 1
+            if first[rec.key][1] != line:
+                raise RunFolderError(
+                    f"{where}: results.jsonl line {lineno} is a second, different record of trial {rec.key} "
+                    f"(the first is line {first[rec.key][0]}); remove one of them or use a new --out"
+                )
             continue
-        done[rec.key] = rec
+        done[rec.key], first[rec.key] = rec, (lineno, line)
         keep.append(line)
-    if dropped or (text and not text.endswith("\n")):
-        if dropped:
-            print(f"mjgolf.eval: note: dropped {dropped} torn or duplicate line(s) of {path}", file=sys.stderr)
+    if rewrite and (len(keep) != len(lines) or torn or digests is None or len(digests) != len(keep)):
+        if len(keep) != len(lines):
+            print(f"mjgolf.eval: note: dropped {len(lines) - len(keep)} duplicate line(s) of {path}", file=sys.stderr)
+        if digests is None and keep:
+            print(f"mjgolf.eval: note: {path} had no record digest (an older mjgolf); added one", file=sys.stderr)
         write_atomic(path, "".join(line + "\n" for line in keep))
+        write_atomic(plan.out / DIGEST_NAME, "".join(c + "\n" for c in chain_values(keep)))
     return done
+
+
+def chain_values(lines: Sequence[str]) -> list[str]:
+    """The record digest of `lines` (`mjgolf.provenance.chain`), one value a line."""
+    out, c = [], ""
+    for line in lines:
+        c = chain(c, line)
+        out.append(c)
+    return out
+
+
+def check_record(
+    plan: RunPlan, line: str, where: str, allowed: Mapping[str, list[dict[str, Any]]] | None = None
+) -> TrialRecord:
+    """The validated record of a ``results.jsonl`` line of `plan`'s run: a trial record of one of its
+    methods and holes, with the run's seed of that trial, consistent fields and, where `allowed` lists
+    the run's provenances per method, one of them."""
+    try:
+        rec = TrialRecord.from_json(json.loads(line))
+    except json.JSONDecodeError:
+        raise RunFolderError(f"{where} is not JSON") from None
+    except RecordError as exc:
+        raise RunFolderError(f"{where} is not a trial record: {exc}") from None
+    if rec.method not in plan.methods:
+        raise RunFolderError(
+            f"{where} is a record of method {rec.method!r}, which this run does not have "
+            f"(its methods: {', '.join(plan.methods)})"
+        )
+    if not 0 <= rec.index < len(plan.holes):
+        raise RunFolderError(f"{where} has index {rec.index}, outside this run's {len(plan.holes)} holes")
+    if not np.allclose(rec.hole[:2], plan.holes[rec.index], rtol=0, atol=1e-12):
+        raise RunFolderError(
+            f"{where} has hole {list(rec.hole[:2])}, holes.csv has {plan.holes[rec.index].tolist()} "
+            f"for index {rec.index}"
+        )
+    if rec.seed != trial_seed(plan.seed, rec.index):
+        raise RunFolderError(
+            f"{where} has seed {rec.seed}, not this run's seed of trial {rec.index} "
+            f"({trial_seed(plan.seed, rec.index)}): a record of another run, or edited"
+        )
+    bad = consistency_error(rec)
+    if bad is not None:
+        raise RunFolderError(f"{where} is inconsistent: {bad}")
+    known = (allowed or {}).get(rec.method)
+    if known and rec.provenance is not None and _encode_part(rec.provenance) not in known:
+        raise RunFolderError(
+            f"{where} was planned with other code, models or contact calibrations than this run's "
+            "(its provenance is not in config.json): a record of another run, or edited"
+        )
+    return rec
+
+
+def _encode_part(part: Any) -> dict[str, Any]:
+    return json.loads(json.dumps(dataclasses.asdict(part)))
+
+
+def _allowed_provenance(meta: Mapping[str, Any]) -> dict[str, list[dict[str, Any]]]:
+    """method -> the record provenances of the run (its current one and those before accepted changes)."""
+    provs = [meta.get("provenance")] + [
+        a.get("previous") for a in meta.get("accepted_changes", []) if isinstance(a, dict)
+    ]
+    out: dict[str, list[dict[str, Any]]] = {}
+    for p in provs:
+        if isinstance(p, dict) and isinstance(p.get("methods"), dict):
+            for m in p["methods"]:
+                out.setdefault(m, []).append(record_provenance(p, m))
+    return out
+
+
+def _parses(line: str) -> bool:
+    try:
+        json.loads(line)
+    except json.JSONDecodeError:
+        return False
+    return True
+
+
+def _read_text(path: Path, where: str) -> str:
+    """The text of a run file; refuses a FIFO, device or folder (which would block or never end)."""
+    try:
+        if not stat.S_ISREG(path.stat().st_mode):
+            raise RunFolderError(f"{where}: {path} is not a regular file")
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        cause = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise RunFolderError(f"{where}: cannot read {path}: {cause}") from None
+
+
+def _read_digests(out: Path, where: str) -> list[str] | None:
+    """The record digest's values (a torn last line dropped), or None without a digest file."""
+    path = out / DIGEST_NAME
+    if not path.exists():
+        return None
+    text = _read_text(path, where)
+    values = text.splitlines()
+    if values and not text.endswith("\n"):
+        values.pop()
+    return values
 
 
 def write_atomic(path: Path, text: str) -> None:

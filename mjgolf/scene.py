@@ -123,9 +123,7 @@ def _ball_and_tee(spec: mujoco.MjSpec, cfg: Config) -> None:
 
 def _post_tee(spec: mujoco.MjSpec, cfg: Config) -> None:
     b = cfg.ball
-    tee_sd = contact.terrain_contact(
-        cfg.terrain.restitution, cfg.sim.timestep, b.radius, b.mass, 1, (0.0, 0.0, 0.0), cfg.terrain.resolution
-    )
+    tee_sd = contact.terrain_contact(*contact.terrain_args(cfg)[1])
     spec.worldbody.add_geom(
         name="tee",
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -165,7 +163,7 @@ def _ball(spec: mujoco.MjSpec, cfg: Config, ball: mujoco.MjsBody) -> None:
 
 def _club_contact(spec: mujoco.MjSpec, cfg: Config) -> None:
     head = spec.geom("club_head")
-    sd = contact.club_ball_contact(cfg.ball.restitution, cfg.sim.timestep, head.mass, cfg.ball.mass, cfg.ball.radius)
+    sd = contact.club_ball_contact(*contact.club_args(cfg))
     head.solref = [float(v) for v in sd.solref]
     head.solimp = list(sd.solimp)
     head.condim = 1
@@ -195,9 +193,7 @@ def _options(spec: mujoco.MjSpec, cfg: Config) -> None:
 def _terrain_geoms(spec: mujoco.MjSpec, cfg: Config, terrain: Terrain) -> None:
     t = cfg.terrain
     friction = (t.friction, 0.005, t.rolling_friction)
-    sd = contact.terrain_contact(
-        t.restitution, cfg.sim.timestep, cfg.ball.radius, cfg.ball.mass, 6, friction, t.resolution
-    )
+    sd = contact.terrain_contact(*contact.terrain_args(cfg)[0])
     common = dict(
         contype=0,
         conaffinity=1,

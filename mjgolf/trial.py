@@ -35,7 +35,7 @@ from mjgolf.errors import PreHitInfeasible, ShootingInfeasible, SimulationError
 from mjgolf.judge import TIME_LIMIT, judge
 from mjgolf.methods import get_method, method_names
 from mjgolf.methods.base import Launch, Method, TrialContext, TrialTimeout, vec
-from mjgolf.record import Outcome, PerturbationInfo, TrialRecord, failure_class
+from mjgolf.record import Outcome, PerturbationInfo, TrialRecord, failure_class, trial_seed
 from mjgolf.scene import ball_start, build_scene
 from mjgolf.sysid.store import prepare_models
 from mjgolf.terrain import check_hole
@@ -44,11 +44,6 @@ from mjgolf.video import NullRecorder, Recorder, VideoRecorder
 __all__ = ["WALL_LIMIT", "get_method", "method_names", "prepare_method", "run", "run_trial", "trial_seed"]
 
 WALL_LIMIT = 600.0  # host seconds a trial may take before it ends as a timeout
-
-
-def trial_seed(run_seed: int, index: int) -> int:
-    """The seed of trial `index` of a run with seed `run_seed` (independent streams per trial)."""
-    return int(np.random.SeedSequence([int(run_seed), int(index)]).generate_state(1, dtype=np.uint32)[0])
 
 
 def _stderr(line: str) -> None:

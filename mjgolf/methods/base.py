@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -149,6 +150,8 @@ class Method:
     # `prepare` makes what only a world apart from the model uses (`mjgolf.methods.place`): skipped for a run
     # in the model's own world
     prepare_world_only: bool = False
+    # the files of those other artefacts (``artefacts(cfg)``): their sha256 goes into every record's provenance
+    artefacts: Callable[[Config], list[Path]] | None = None
 
 
 @dataclass(frozen=True)

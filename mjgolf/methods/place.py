@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from pathlib import Path
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from mjgolf.methods.base import Plan, TrialContext, models_for, robot_method, ve
 from mjgolf.methods.forward import plan_with
 from mjgolf.placement import measure_placement, placement_rng
 from mjgolf.sysid import ForwardModel, Rz
-from mjgolf.sysid.placement import PlacementModel, load_placement, prepare_placement
+from mjgolf.sysid.placement import PlacementModel, load_placement, placement_path, prepare_placement
 
 __all__ = ["METHOD", "ShiftedForward", "measured_offset", "placement_for", "plan"]
 
@@ -38,6 +39,11 @@ def placement_for(cfg: Config) -> PlacementModel:
 def prepare(cfg: Config) -> None:
     """Make the placement model of `cfg` current (parent process only)."""
     prepare_placement(cfg)
+
+
+def artefacts(cfg: Config) -> list[Path]:
+    """The placement model's file (`mjgolf.sysid.placement.placement_path`)."""
+    return [placement_path(cfg)]
 
 
 class ShiftedForward:
@@ -83,4 +89,5 @@ METHOD = dataclasses.replace(
     robot_method("forward+yaw+place", plan, "Forward model with the measured ball placement, inverted, yaw frame."),
     prepare=prepare,
     prepare_world_only=True,
+    artefacts=artefacts,
 )

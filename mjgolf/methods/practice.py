@@ -253,7 +253,8 @@ def practice_method(
         " regulation; launch tracker, Gauss-Newton/Broyden correction, least squares over the swings on regulation).",
         adjust=practice_adjust(forward_for, shift_for=shift_for, settings_for=settings_for),
     )
-    return dataclasses.replace(m, prepare=prepare, prepare_world_only=prepare is not None)
+    artefacts = place.artefacts if prepare is place.prepare else None
+    return dataclasses.replace(m, prepare=prepare, prepare_world_only=prepare is not None, artefacts=artefacts)
 
 
 def place_forward(ctx: TrialContext, plan: Plan) -> practice.Forward:

@@ -21,7 +21,8 @@ import functools
 from mjgolf.config import Config
 from mjgolf.methods.base import Plan, TrialContext, models_for, robot_method
 from mjgolf.methods.forward import plan_with
-from mjgolf.sysid.dr import DR_LEVEL, DrModel, load_dr, prepare_dr
+from mjgolf.sysid.dr import DR_LEVEL, DrModel, dr_dir, load_dr, prepare_dr
+from mjgolf.sysid.dr import FILES as DR_FILES
 
 __all__ = ["LEVEL", "METHOD", "dr_model_for", "plan", "prepare"]
 
@@ -46,4 +47,5 @@ def plan(ctx: TrialContext) -> Plan:
 METHOD = dataclasses.replace(
     robot_method("forward+yaw+dr", plan, f"Forward model fitted on {LEVEL}-randomised strikes, inverted, yaw frame."),
     prepare=prepare,
+    artefacts=lambda cfg: [dr_dir(cfg, LEVEL) / name for name in DR_FILES],
 )

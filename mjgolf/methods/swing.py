@@ -19,12 +19,14 @@ import time
 import mujoco
 import numpy as np
 
+from mjgolf.cache import cache_dir
 from mjgolf.config import Config
 from mjgolf.limits import LimitMonitor
 from mjgolf.methods.base import Launch, Method, TrialContext, vec
 from mjgolf.record import ShotInfo, SwingInfo
 from mjgolf.scene import ball_start
 from mjgolf.stroke import StrokePlan, stroke_for
+from mjgolf.sysid.swingfit import FILE as SWING_FILE
 from mjgolf.sysid.swingfit import swing_model
 
 __all__ = ["METHODS", "SEPARATED_STEPS", "StrokeRunner"]
@@ -140,6 +142,7 @@ METHODS = (
         "Datasheet whole-arm swing, command from the fitted swing model (robot.limits=datasheet).",
         _swing,
         prepare=_prepare,
+        artefacts=lambda cfg: [cache_dir(cfg) / SWING_FILE],
     ),
     Method("swing-nominal", "Datasheet whole-arm swing commanded by the impulse law alone (no sysid).", _nominal),
 )

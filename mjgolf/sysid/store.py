@@ -129,8 +129,17 @@ def _check_dataset_meta(cfg: Config, folder: Path) -> None:
 
 def _load_dataset(cfg: Config, folder: Path) -> tuple[StrikeDataset, str]:
     _check_dataset_meta(cfg, folder)
+    try:
+        h = file_digest(folder / "strikes.npz")
+    except FileNotFoundError:
+        raise DatasetError(f"no strike dataset at {folder / 'strikes.npz'}") from None
     ds = StrikeDataset.load(folder, expect_config_key=cfg.key())
-    return ds, file_digest(folder / "strikes.npz")
+    if ds.meta.get("strikes_sha256") != h:
+        raise DatasetError(
+            f"{folder / 'meta.json'} does not describe the {folder / 'strikes.npz'} beside it (its strikes_sha256 "
+            "differs): a dataset copied in without its meta.json, or edited"
+        )
+    return ds, h
 
 
 def _check_fitted_on(
