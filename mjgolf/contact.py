@@ -50,7 +50,7 @@ import mujoco
 import numpy as np
 import scipy.optimize
 
-from mjgolf.cache import cache_root, file_digest, write_json
+from mjgolf.cache import cache_root, write_text
 from mjgolf.config import Config
 
 CLUB_WIDTH = 0.05  # m, impedance ramp of the club-ball contact: deeper than any penetration
@@ -154,30 +154,37 @@ def _disk_cached(kind: str, key: tuple[Any, ...], compute: Callable[[], SpringDa
     if sd is not None:
         return sd
     sd = compute()
+    _store(path, kind, want, sd)
+    return sd
+
+
+def _entry(kind: str, want: Any, sd: SpringDamper) -> str:
+    """The text of a calibration file."""
     value = _plain(tuple(sd))
     entry = {"version": CALIBRATION_VERSION, "kind": kind, "key": want, "value": value}
+    return json.dumps({**entry, "check": _check_digest(kind, want, value)})
+
+
+def _store(path: Path, kind: str, want: Any, sd: SpringDamper) -> None:
     try:
-        write_json(path, {**entry, "check": _check_digest(kind, want, value)})
+        write_text(path, _entry(kind, want, sd))
     except OSError:
         pass
-    return sd
 
 
 def calibration_digests(cfg: Config) -> dict[str, str]:
     """The contact calibrations a scene of `cfg` uses (club-ball, terrain, tee), calibrated first where
-    needed: file name under `CALIBRATION_DIR` -> sha256 of the file (``unwritten`` where it could not be
-    written: a read-only cache)."""
-    club_ball_contact(*club_args(cfg))
-    paths = [_calibration_path("club", _club_key(*club_args(cfg)))]
-    for args in terrain_args(cfg):
-        terrain_contact(*args)
-        paths.append(_calibration_path("terrain", _terrain_key(*args)))
+    needed: file name under `CALIBRATION_DIR` -> sha256 of its content (the file is written if it is
+    missing or not that content, where the cache can be written)."""
+    items = [("club", _club_key(*club_args(cfg)), club_ball_contact(*club_args(cfg)))]
+    items += [("terrain", _terrain_key(*a), terrain_contact(*a)) for a in terrain_args(cfg)]
     out = {}
-    for path in paths:
-        try:
-            out[path.name] = file_digest(path)
-        except OSError:
-            out[path.name] = "unwritten"
+    for kind, key, sd in items:
+        path = _calibration_path(kind, key)
+        want = json.loads(json.dumps(_plain(key)))
+        if _read_calibration(path, kind, want) != sd:
+            _store(path, kind, want, sd)
+        out[path.name] = hashlib.sha256(_entry(kind, want, sd).encode()).hexdigest()
     return dict(sorted(out.items()))
 
 

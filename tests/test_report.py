@@ -199,7 +199,8 @@ def test_write_report_empty_and_odd_records(tmp_path: Path) -> None:
     assert "launch_error" not in rep.figures and "miss_distance" not in rep.figures
 
 
-def test_report_main_rerenders_a_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_report_main_checks_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`mjgolf report` validates the folder as --resume does: records without the run's holes are refused."""
     run = tmp_path / "run"
     run.mkdir()
     (run / "config.json").write_text(
@@ -208,14 +209,9 @@ def test_report_main_rerenders_a_run(tmp_path: Path, capsys: pytest.CaptureFixtu
     recs = synthetic_records()
     (run / "results.jsonl").write_text("".join(json.dumps(r.to_json()) + "\n" for r in recs))
     assert read_run(run) == recs
-    assert main([str(run), "--no-figures"]) == 0
-    assert "| ransac | 4/20 |" in (run / "summary.md").read_text()
-    with (run / "results.jsonl").open("a") as fh:
-        fh.write(json.dumps(dict(recs[0].to_json(), result="banana")) + "\n")
-    capsys.readouterr()
-    assert main([str(run)]) == 2
+    assert main([str(run), "--no-figures"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"results.jsonl:{len(recs) + 1}:" in err[0] and "result" in err[0]
+    assert len(err) == 1 and "holes.csv" in err[0]
     assert main([str(tmp_path / "nothing")]) == 2
 
 
