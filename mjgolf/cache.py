@@ -42,7 +42,13 @@ FINGERPRINT_CHARS = 12
 
 def cache_root() -> Path:
     """``$MJGOLF_CACHE``, default ``~/.cache/mjgolf``; `EnvironmentFault` if it, or a folder above it, is a file."""
-    root = Path(os.environ.get("MJGOLF_CACHE") or "~/.cache/mjgolf").expanduser()
+    raw = os.environ.get("MJGOLF_CACHE") or "~/.cache/mjgolf"
+    try:
+        root = Path(raw).expanduser()
+    except RuntimeError as exc:  # ~user of no such user, or no home directory
+        raise EnvironmentFault(
+            f"the cache folder MJGOLF_CACHE={raw!r} cannot be used: {exc} (set MJGOLF_CACHE)"
+        ) from None
     blocker = next((p for p in (root, *root.absolute().parents) if p.exists()), None)
     if blocker is not None and not blocker.is_dir():
         raise EnvironmentFault(f"the cache folder {root} cannot be used: {blocker} is a file (set MJGOLF_CACHE)")

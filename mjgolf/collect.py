@@ -21,6 +21,8 @@ is `mjgolf.strike.sampler`'s.
 
 from __future__ import annotations
 
+import argparse
+import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,9 +35,10 @@ from mjgolf.errors import ConfigError
 from mjgolf.strike import NoiseFloor, load_or_design
 from mjgolf.strike.collection import PROG
 from mjgolf.sysid.fit import SysidReport
-from mjgolf.sysid.store import build_set
+from mjgolf.sysid.store import build_set, recover_set
 
 SEED_LIMIT = 2**32  # seeds lie in [0, SEED_LIMIT) (numpy.random.SeedSequence words)
+MAX_STRIKES = 1 << 20  # --n at most: the strike arrays, the design and the fits stay within a few GiB
 
 __all__ = ["CollectResult", "build_parser", "cache_dir", "cache_root", "collect", "load_or_design", "main"]
 
@@ -70,6 +73,7 @@ def collect(
         )
     folder = Path(out) if out is not None else cache_dir(cfg)
     with write_lock(folder):
+        recover_set(folder)  # a set left aside by an interrupted commit; the builds of killed collections
         built = build_set(cfg, folder, n, seed, backend, batch, x64, noise, fit, log=log, cache_owned=out is None)
     log(f"{PROG}: wrote {folder / 'strikes.npz'} and meta.json in {built.dataset.meta['timing']['wall_s']:.1f} s")
     return CollectResult(built.dataset, folder, built.noise, built.report)
@@ -77,8 +81,8 @@ def collect(
 
 def _check_args(n: int, seed: int, batch: int | None, out: Path | None) -> None:
     """`ConfigError` (exit 2) for a bad count, seed, batch or output folder."""
-    if n < 1:
-        raise ConfigError(f"--n must be >= 1, got {n}")
+    if not 1 <= n <= MAX_STRIKES:
+        raise ConfigError(f"--n must lie in [1, {MAX_STRIKES}], got {n}")
     if not 0 <= seed < SEED_LIMIT:
         raise ConfigError(f"--seed must be an integer in [0, 2**32), got {seed}")
     if batch is not None and batch < 1:
@@ -116,8 +120,24 @@ def build_parser() -> ArgumentParser:
     return p
 
 
+def _terminate(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt  # SIGTERM ends a collection like Ctrl-C: its build folder removed, one line
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    try:
+        old = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread
+        old = None
+    try:
+        return _main(args)
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+
+
+def _main(args: argparse.Namespace) -> int:
     return run_cli(
         PROG,
         lambda: collect(

@@ -206,8 +206,8 @@ def override(cfg: Config, overrides: Mapping[str, Any]) -> Config:
     """Return a copy of `cfg` with dotted keys replaced, e.g. ``{"ball.radius": 0.05}``."""
     for key, value in overrides.items():
         parts = key.split(".")
-        if len(parts) != 2 or parts[0] not in {f.name for f in dataclasses.fields(cfg)}:
-            groups = [f.name for f in dataclasses.fields(cfg) if f.name != "name"]
+        groups = [f.name for f in dataclasses.fields(cfg) if dataclasses.is_dataclass(getattr(cfg, f.name))]
+        if len(parts) != 2 or parts[0] not in groups:
             raise ConfigError(f"unknown config key {key!r}; keys look like GROUP.FIELD with GROUP in {groups}")
         group = getattr(cfg, parts[0])
         names = [f.name for f in dataclasses.fields(group)]
@@ -256,8 +256,9 @@ class Bound:
 # Every value that scales the work (grid cells, steps, pieces) or the geometry, with the range it may take.
 # The ranges are wide around both presets; they keep the memory and the time of a trial bounded.
 BOUNDS: dict[str, Bound] = {
-    "ball.radius": Bound(0.0, 0.2, "m", open_lo=True),
-    "ball.mass": Bound(0.0, 1.0, "kg", open_lo=True),
+    # a ball lighter or smaller than this has an inertia MuJoCo refuses (mjMINVAL) or no sensible shot
+    "ball.radius": Bound(0.005, 0.2, "m"),
+    "ball.mass": Bound(1e-4, 1.0, "kg"),
     "ball.tee_height": Bound(0.0, 2.0, "m", open_lo=True),
     "ball.restitution": Bound(0.0, 1.0),
     "hole.cup_radius": Bound(0.0, 1.0, "m", open_lo=True),
@@ -282,7 +283,7 @@ BOUNDS: dict[str, Bound] = {
     "shoot.delta_z": Bound(0.0, 1.0, "m", open_lo=True),
     "sim.timestep": Bound(1e-5, 0.002, "s"),
     "sim.drag_alpha": Bound(0.0, 10.0, "1/s"),
-    "sim.gravity": Bound(0.0, 100.0, "m/s^2", open_lo=True),
+    "sim.gravity": Bound(1.0, 100.0, "m/s^2"),  # below 1 m/s^2 a shot flies for minutes to hours
     "robot.ring_height": Bound(0.1, 1.5, "m"),
 }
 SPEED_LIMIT = 100.0  # m/s, largest |shoot.v_min| and |shoot.v_max| component

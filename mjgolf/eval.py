@@ -61,7 +61,7 @@ from mjgolf import __version__, report, world
 from mjgolf.cli import ArgumentParser, describe_os_error, run_cli
 from mjgolf.config import Config, get_preset, parse_overrides
 from mjgolf.errors import ConfigError, EnvironmentFault, RunFolderError, RunWriteError, WorkerDied
-from mjgolf.holes import read_holes_csv, sample_holes, write_holes_csv
+from mjgolf.holes import MAX_HOLES, read_holes_csv, sample_holes, write_holes_csv
 from mjgolf.provenance import DIGEST_NAME, chain, holes_digest, record_provenance, run_provenance
 from mjgolf.record import TrialRecord
 from mjgolf.runfolder import (
@@ -173,6 +173,14 @@ def _load_json(path: Path) -> Any:
         raise RunFolderError(f"cannot read {path}: {exc}") from None
 
 
+def _is_utf8(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def _check_new_folder(out: Path) -> None:
     try:
         if out.exists() and (not out.is_dir() or any(p.name != LOCK_NAME for p in out.iterdir())):
@@ -184,13 +192,15 @@ def _check_new_folder(out: Path) -> None:
     parent = next((p for p in out.absolute().parents if p.exists()), None)
     if parent is not None and not parent.is_dir():
         raise RunFolderError(f"cannot create run folder {out}: {parent} is not a folder")
-    if any(len(part.encode()) > 255 for part in out.parts):
+    if any(len(os.fsencode(part)) > 255 for part in out.parts):
         raise RunFolderError(f"cannot create run folder {out}: a path component is too long (over 255 bytes)")
 
 
 def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPlan:
     """Resolve the arguments (and, with --resume, the stored run) into a validated `RunPlan`; writes nothing."""
     stored: dict[str, Any] | None = None
+    if args.out is not None and not _is_utf8(str(args.out)):
+        raise ConfigError(f"--out {ascii(args.out)} is not valid UTF-8; the run's files name their folder in UTF-8")
     if getattr(args, "extend", False) and not args.resume:
         raise ConfigError("--extend needs --resume (it grows an existing run folder)")
     if getattr(args, "accept_changes", False) and not args.resume:
@@ -238,8 +248,8 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
         holes_file = str(args.holes)
     elif args.n is not None or args.seed is not None or not stored:
         n = args.n if args.n is not None else old.get("n", 100)
-        if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
-            raise ConfigError(f"--n must be a positive number of holes, got {n}")
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 < n <= MAX_HOLES:
+            raise ConfigError(f"--n must be a positive number of holes, at most {MAX_HOLES:,}, got {n}")
         holes = sample_holes(cfg, n, seed)
         holes_file = None
     else:  # resume with neither --holes, --n nor --seed: the folder's holes

@@ -12,6 +12,7 @@ Whitespace around fields is ignored, and so are blank lines.
 from __future__ import annotations
 
 import math
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,10 @@ from mjgolf.config import Config
 from mjgolf.errors import ConfigError, CourtError, HolesFileError
 from mjgolf.terrain import check_hole
 
-__all__ = ["read_holes_csv", "sample_holes", "write_holes_csv"]
+__all__ = ["MAX_HOLES", "read_holes_csv", "sample_holes", "write_holes_csv"]
+
+MAX_HOLES = 100_000  # holes of a run at most (--n and a holes file)
+MAX_HOLES_BYTES = 64 * MAX_HOLES  # a holes file's size at most (a round-trip float pair is under 50 bytes)
 
 
 def sample_holes(cfg: Config, n: int, seed: int) -> np.ndarray:
@@ -41,11 +45,19 @@ def read_holes_csv(path: str | Path, cfg: Config) -> np.ndarray:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise HolesFileError(f"holes file {path} is not a regular file (a FIFO, device or folder)")
+        if st.st_size > MAX_HOLES_BYTES:
+            raise HolesFileError(f"holes file {path} is {st.st_size:,} bytes, more than {MAX_HOLES_BYTES:,}")
+        with open(path, "rb") as f:
+            text = f.read(MAX_HOLES_BYTES + 1).decode("utf-8-sig")
     except FileNotFoundError:
         raise HolesFileError(f"holes file {path} not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise HolesFileError(f"holes file {path} cannot be read: {exc}") from None
+    if len(text) > MAX_HOLES_BYTES:
+        raise HolesFileError(f"holes file {path} is more than {MAX_HOLES_BYTES:,} bytes")
     lines = [(i + 1, line) for i, line in enumerate(text.splitlines()) if line.strip()]
     if not lines:
         raise HolesFileError(f"holes file {path} is empty; expected a header line 'x,y' and one hole a line")
@@ -69,6 +81,8 @@ def read_holes_csv(path: str | Path, cfg: Config) -> np.ndarray:
             raise CourtError(f"{path}:{lineno}: {exc}") from None
     if not holes:
         raise HolesFileError(f"holes file {path} has a header but no holes")
+    if len(holes) > MAX_HOLES:
+        raise HolesFileError(f"holes file {path} has {len(holes):,} holes, more than {MAX_HOLES:,}")
     return np.array(holes, dtype=float).reshape(-1, 2)
 
 

@@ -20,7 +20,8 @@ Record digest (`DIGEST_NAME`, ``results.digest`` beside ``results.jsonl``). Line
 sha256 :math:`c_k = \\mathrm{sha256}(c_{k-1} \\| \\mathrm{line}_k)` (:math:`c_0` the empty string). The
 digest line is written before its record, so an interrupt leaves at most one digest without its record
 line (dropped on the next read) and never a record without its digest: a record line that is not in
-the chain was edited, appended, reordered or replaced after it was written (`check_chain`).
+the chain was edited, appended, reordered or replaced after it was written (`check_chain`). Records
+removed from the end are not an edit: their trials run again.
 """
 
 from __future__ import annotations
@@ -143,8 +144,8 @@ def check_chain(lines: Sequence[str], digests: Sequence[str], where: str) -> int
     """Check the record lines against the digest lines; return how many digests to keep (the lines').
 
     Refuses (`RunFolderError`, one line naming the first bad line) a line that does not follow the chain,
-    and lines beyond the digests; one digest more than lines is an interrupted append (its record was
-    never written)."""
+    and lines beyond the digests. Digests beyond the lines are an interrupted append (the record of the
+    last one was never written) or records removed from the end: those trials run again."""
     c = ""
     for k, line in enumerate(lines):
         if k >= len(digests):
@@ -158,9 +159,4 @@ def check_chain(lines: Sequence[str], digests: Sequence[str], where: str) -> int
                 f"{where}: results.jsonl line {k + 1} was changed after mjgolf.eval wrote it (it does not match "
                 f"{DIGEST_NAME}); restore the file or use a new --out"
             )
-    if len(digests) > len(lines) + 1:
-        raise RunFolderError(
-            f"{where}: results.jsonl has {len(lines)} records but {DIGEST_NAME} {len(digests)}: records were "
-            "removed after mjgolf.eval wrote them; restore the file or use a new --out"
-        )
     return len(lines)

@@ -153,7 +153,14 @@ def world_config(cfg: Config, world_sets: Sequence[str] | None) -> Config:
 
     `cfg` (the planner's and the models' config) is frozen and not changed.
     """
-    world = override(cfg, parse_overrides(list(world_sets or [])))
+    items = parse_overrides(list(world_sets or []))
+    for key in items:
+        if key.split(".")[0] == "robot":
+            raise ConfigError(
+                f"--world-set {key}: the robot group (limits mode, ring tee) is the planner's as well as the "
+                "world's; set it with --set"
+            )
+    world = override(cfg, items)
     validate(world)
     return world
 

@@ -151,7 +151,7 @@ def test_fit_is_called(tmp_path, capsys, monkeypatch):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--n", "0"], "--n must be >= 1"),
+        (["--n", "0"], "--n must lie in [1, 1048576], got 0"),
         (["--n", "abc"], "invalid int value"),
         (["--batch", "0"], "--batch must be >= 1"),
         (["--backend", "gpu"], "invalid choice"),

@@ -37,7 +37,7 @@ def test_overrides_apply_and_coerce():
 @pytest.mark.parametrize(
     "overrides, words",
     [
-        ({"ball.radius": -0.01}, "ball.radius must lie in (0, 0.2] m, got -0.01"),
+        ({"ball.radius": -0.01}, "ball.radius must lie in [0.005, 0.2] m, got -0.01"),
         ({"hole.cup_radius": 0.05}, "ball.radius must be < hole.cup_radius"),
         ({"sim.timestep": 0.01}, "sim.timestep must lie in [1e-05, 0.002] s, got 0.01"),
         ({"ball.nope": 1}, "fields of ball"),
@@ -73,7 +73,7 @@ def test_override_syntax():
         ({"terrain.resolution": 0.01}, "more than 1,000,000 cells"),
         ({"terrain.x_range": [-3, 1e6]}, "more than 1,000,000 cells"),
         ({"terrain.blend": 0.0}, "terrain.blend must lie in (0, 10] m"),
-        ({"ball.radius": float("nan")}, "ball.radius must lie in (0, 0.2] m, got nan"),
+        ({"ball.radius": float("nan")}, "ball.radius must lie in [0.005, 0.2] m, got nan"),
         ({"hole.segments": 100000}, "hole.segments must lie in [8, 256]"),
         ({"shoot.n_steps": 10**6}, "shoot.n_steps must lie in [2, 2000]"),
         ({"shoot.v_max": [20, 20, -1]}, "v_min < v_max"),

@@ -18,6 +18,7 @@ from mjgolf.config import get_preset
 from mjgolf.errors import ConfigError, CourtError, HolesFileError
 from mjgolf.holes import read_holes_csv, sample_holes, write_holes_csv
 from mjgolf.methods import METHODS
+from mjgolf.provenance import holes_digest
 from mjgolf.record import OUTCOME_COLUMNS
 from mjgolf.stats import method_summary, wilson_interval
 from mjgolf.trial import get_method, run_trial
@@ -362,6 +363,7 @@ def test_cli_resume_extend_grows_a_seeded_run(full_run: Path, tmp_path: Path) ->
     write_holes_csv(run / "holes.csv", read_holes_csv(full_run / "holes.csv", get_preset("paper"))[:2])
     meta = json.loads((run / "config.json").read_text())
     meta["run"]["n"] = 2
+    meta["holes_sha256"] = holes_digest(run / "holes.csv")  # as a 2-hole run records it
     (run / "config.json").write_text(json.dumps(meta))
     (run / "summary.json").unlink()
     proc = run_cli("--resume", "--out", str(run), "--jobs", "1", "--n", "4")

@@ -140,7 +140,7 @@ def test_render_without_a_gl_context(
         (["--seed", "-1"], "--seed must be an integer in [0, 2**32), got -1"),
         (["--seed", str(2**32)], "--seed must be an integer in [0, 2**32)"),
         (["--out", "afile/sub"], "afile is a file, not a folder"),
-        (["--n", "0"], "--n must be >= 1"),
+        (["--n", "0"], "--n must lie in [1, 1048576], got 0"),
     ],
 )
 def test_collect_bad_input_is_refused_before_anything_is_written(

@@ -17,7 +17,10 @@ import pytest
 
 from mjgolf import eval as ev
 from mjgolf.config import get_preset
+from mjgolf.errors import RenderError
+from mjgolf.provenance import DIGEST_NAME
 from mjgolf.record import Outcome, TrialRecord
+from mjgolf.runfolder import chain_values
 from mjgolf.trial import run
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -91,6 +94,9 @@ def test_resume_refuses_an_invalid_record_with_its_line(
         bad = line
         field = "seed"
     (run_dir / "results.jsonl").write_text(lines[0] + "\n" + json.dumps(bad) + "\n")
+    # as if mjgolf.eval had written it (a hand edit is refused by the digest: tests/test_provenance.py)
+    digest = "".join(c + "\n" for c in chain_values([lines[0], json.dumps(bad)]))
+    (run_dir / DIGEST_NAME).write_text(digest)
     code, err = _main(capsys, "--resume", "--out", str(run_dir))
     assert code == 2 and len(err) == 1
     assert "line 2" in err[0] and field in err[0]
@@ -250,3 +256,90 @@ def test_a_dead_worker_pool_is_an_environment_fault(
     err = capsys.readouterr().err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert "worker process died" in err and f"--resume --out {out}" in err
+
+
+# ------------------------------------------------------------------- bounds and bad values, before writing
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--set", "name.x=1"], "unknown config key 'name.x'"),
+        (["--world-set", "name.x=1"], "unknown config key 'name.x'"),
+        (["--set", "ball.radius=1e-6"], "ball.radius must lie in [0.005, 0.2] m"),
+        (["--set", "ball.mass=1e-15"], "ball.mass must lie in [0.0001, 1] kg"),
+        (["--set", "sim.gravity=1e-6"], "sim.gravity must lie in [1, 100] m/s^2"),
+        (["--n", "1000000000"], "--n must be a positive number of holes, at most 100,000"),
+        (["--world-set", "robot.limits=datasheet"], "--world-set robot.limits: the robot group"),
+        (["--world-set", "robot.ring_height=1.4"], "--world-set robot.ring_height: the robot group"),
+        (["--holes", "/dev/zero"], "holes file /dev/zero is not a regular file"),
+    ],
+)
+def test_bad_values_are_refused_in_one_line_before_anything_is_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], needle: str
+) -> None:
+    out = tmp_path / "run"
+    n = [] if "--n" in args or "--holes" in args else ["--n", "1"]
+    code, err = _main(capsys, "--method", "oracle", *n, *args, "--out", str(out))
+    assert code == 2 and len(err) == 1 and needle in err[0], err
+    assert not out.exists()
+
+
+def test_a_fifo_or_huge_holes_file_is_refused_without_blocking(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fifo = tmp_path / "holes.csv"
+    os.mkfifo(fifo)
+    code, err = _main(capsys, "--method", "oracle", "--holes", str(fifo), "--out", str(tmp_path / "run"))
+    assert code == 2 and len(err) == 1 and "not a regular file" in err[0]
+    big = tmp_path / "big.csv"
+    with big.open("wb") as f:
+        f.truncate(1 << 30)  # sparse: 1 GiB of nothing
+    code, err = _main(capsys, "--method", "oracle", "--holes", str(big), "--out", str(tmp_path / "run"))
+    assert code == 2 and len(err) == 1 and "1,073,741,824 bytes, more than" in err[0]
+    assert not (tmp_path / "run").exists()
+
+
+def test_out_that_is_not_utf8_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / os.fsdecode(b"run\xff")
+    code, err = _main(capsys, "--method", "oracle", "--n", "1", "--out", str(out))
+    assert code == 2 and len(err) == 1 and "not valid UTF-8" in err[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("cache", ["file", "~nosuchuser/x"])
+def test_an_unusable_cache_leaves_no_run_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, cache: str
+) -> None:
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("MJGOLF_CACHE", str(tmp_path / "file") if cache == "file" else cache)
+    out = tmp_path / "run"
+    code, err = _main(capsys, "--method", "oracle", "--n", "1", "--out", str(out))
+    assert code == 1 and len(err) == 1 and "MJGOLF_CACHE" in err[0] and "Traceback" not in err[0]
+    assert not out.exists()
+
+
+def test_a_run_refused_after_its_folder_was_made_leaves_none(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """E.g. no EGL for --video: the trial fails before any record; the same command can then run."""
+
+    def no_gl(*args: object, **kwargs: object) -> None:
+        raise RenderError("cannot render offscreen: no EGL")
+
+    monkeypatch.setattr(ev, "execute", no_gl)
+    out = tmp_path / "run"
+    code, err = _main(capsys, "--method", "oracle", "--n", "1", "--video", "1", "--out", str(out))
+    assert code == 1 and len(err) == 1 and "EGL" in err[0]
+    assert not out.exists()
+
+
+def test_a_fifo_as_results_is_refused_without_blocking(
+    small_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_dir = tmp_path / "run"
+    shutil.copytree(small_run, run_dir)
+    (run_dir / "results.jsonl").unlink()
+    os.mkfifo(run_dir / "results.jsonl")
+    code, err = _main(capsys, "--resume", "--out", str(run_dir))
+    assert code == 2 and len(err) == 1 and "results.jsonl is not a regular file" in err[0]

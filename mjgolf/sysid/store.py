@@ -208,7 +208,7 @@ def _commit(tmp: Path, folder: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def _recover(folder: Path) -> None:
+def recover_set(folder: Path) -> None:
     """Under the write lock: restore a set left aside by an interrupted `_commit`, drop dead builds."""
     parent = folder.parent
     if not parent.is_dir():
@@ -324,7 +324,7 @@ def prepare_models(cfg: Config, log: Callable[[str], None] = _stderr) -> Path:
     except DatasetError:
         pass
     with write_lock(folder):
-        _recover(folder)
+        recover_set(folder)
         try:
             load_models(cfg, folder)  # another process may have built it meanwhile
             return folder
