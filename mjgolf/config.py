@@ -308,6 +308,11 @@ def validate(cfg: Config) -> None:
             raise ConfigError(f"{key} must lie in {bound}, got {v!r}")
     if cfg.robot.limits not in LIMIT_MODES:
         raise ConfigError(f"robot.limits must be one of {', '.join(LIMIT_MODES)}, got {cfg.robot.limits!r}")
+    if not cfg.datasheet and cfg.robot.ring_height != RobotParams.ring_height:
+        raise ConfigError(
+            f"robot.ring_height is the ring tee's height, used with robot.limits=datasheet only; with robot.limits="
+            f"{cfg.robot.limits} the tee is ball.tee_height (got robot.ring_height={cfg.robot.ring_height:g})"
+        )
     b, h, t, c, s = cfg.ball, cfg.hole, cfg.terrain, cfg.court, cfg.shoot
     if b.radius >= h.cup_radius:
         raise ConfigError(f"ball.radius must be < hole.cup_radius ({h.cup_radius:g} m), got {b.radius:g}")

@@ -173,6 +173,12 @@ def _load_json(path: Path) -> Any:
         raise RunFolderError(f"cannot read {path}: {exc}") from None
 
 
+def _default_out(now: _dt.datetime) -> Path:
+    """``runs/<UTC timestamp>``, or ``runs/<UTC timestamp>-<pid>`` if a run started in the same second."""
+    out = Path("runs") / now.strftime("%Y%m%dT%H%M%SZ")
+    return out if not out.exists() else out.with_name(f"{out.name}-{os.getpid()}")
+
+
 def _is_utf8(text: str) -> bool:
     try:
         text.encode("utf-8")
@@ -216,7 +222,7 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
             raise RunFolderError(f"cannot resume {out}: {out / 'config.json'} is not an mjgolf.eval config")
     else:
         now = now or _dt.datetime.now(_dt.UTC)
-        out = Path(args.out) if args.out is not None else Path("runs") / now.strftime("%Y%m%dT%H%M%SZ")
+        out = Path(args.out) if args.out is not None else _default_out(now)
         _check_new_folder(out)
     old = stored["run"] if stored else {}
 

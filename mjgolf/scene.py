@@ -32,6 +32,7 @@ import mujoco
 import numpy as np
 
 from mjgolf import contact, limits
+from mjgolf.cache import write_text
 from mjgolf.cli import ArgumentParser, add_config_args, config_from_args, output_file, run_cli
 from mjgolf.config import Config, get_preset, override
 from mjgolf.mjspec import compile_spec, quiet_attach
@@ -333,7 +334,10 @@ def write_default_scene(
     )
     with quiet_attach():
         xml = spec.to_xml()
-    path.write_text(header + xml)
+    try:
+        write_text(Path(path), header + xml)  # atomic: a full disk keeps the old file whole
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
     return path
 
 

@@ -116,6 +116,11 @@ def _natural_grid(p: TerrainParams, court_center: tuple[float, float]):
     return bumps, xs, ys, natural
 
 
+def _num(v: float) -> str:
+    """`v` in the fewest digits that read back as `v` (9.5000001 stays 9.5000001, 8.0 reads 8)."""
+    return f"{v:g}" if float(f"{v:g}") == v else repr(v)
+
+
 def check_hole(cfg: Config, hole_xy: tuple[float, float]) -> tuple[float, float]:
     """Validate a hole position against the court; return it as floats."""
     try:
@@ -126,7 +131,7 @@ def check_hole(cfg: Config, hole_xy: tuple[float, float]) -> tuple[float, float]
     h = cfg.court.half_size
     if not (np.isfinite(x) and np.isfinite(y)) or abs(x - cx) > h + 1e-9 or abs(y - cy) > h + 1e-9:
         raise CourtError(
-            f"hole ({x:g}, {y:g}) is off the court; "
+            f"hole ({_num(x)}, {_num(y)}) is off the court; "
             f"allowed x in [{cx - h:g}, {cx + h:g}], y in [{cy - h:g}, {cy + h:g}]"
         )
     return x, y

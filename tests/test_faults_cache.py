@@ -20,7 +20,7 @@ import pytest
 
 from mjgolf import cache, trial
 from mjgolf.config import get_preset
-from mjgolf.errors import DatasetError
+from mjgolf.errors import DatasetError, EnvironmentFault
 from mjgolf.methods import base as methods_base
 from mjgolf.record import Outcome
 from mjgolf.strike import sampler as sampler_mod
@@ -224,3 +224,26 @@ def test_read_only_cache_serves_the_robot_methods(folder: Path, monkeypatch: pyt
             assert rec.result is not Outcome.INFEASIBLE or "Read-only" not in str(rec.to_json())
     finally:
         methods_base.models_for.cache_clear()
+
+
+def test_a_corrupt_model_in_a_read_only_cache_names_the_file_and_the_rebuild(
+    folder: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Not only the write lock that cannot be taken: the bad file and the command that rebuilds it."""
+    (folder / "forward.json").write_text("[]")
+    _make_read_only(str(folder.parent), monkeypatch)
+    with pytest.raises(EnvironmentFault) as exc:
+        store.prepare_models(CFG, log=lambda s: None)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.index("forward.json") < msg.index("writelock")
+    assert "python -m mjgolf.collect --preset paper" in msg and "cannot be written to rebuild it" in msg
+
+
+def test_a_foreign_strikes_file_is_refused_by_its_meta(folder: Path, tmp_path: Path) -> None:
+    """A strikes.npz copied into the cache without its meta.json: the meta no longer describes it."""
+    other = tmp_path / "other"
+    store.build_set(CFG, other, n=N // 2, seed=5, backend="cpu", noise=False, fit=False, log=lambda s: None)
+    shutil.copyfile(other / "strikes.npz", folder / "strikes.npz")
+    with pytest.raises(DatasetError, match="does not describe") as exc:
+        store.load_models(CFG)
+    _one_line_error(exc, "meta.json")

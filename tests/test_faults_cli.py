@@ -5,14 +5,17 @@ from __future__ import annotations
 
 import errno
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import mujoco
 import pytest
 
 from mjgolf import cache, cli, collect, render, scene
+from mjgolf.config import get_preset
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -73,15 +76,17 @@ def test_out_in_a_read_only_folder(
 def test_scene_write_fails_with_an_os_error(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
-    """The folder turns read-only (or the disk fills) between the check and the write."""
+    """The disk fills between the check and the write: the old file stays whole (the write is atomic)."""
     out = tmp_path / "scene.xml"
+    out.write_text("<mujoco/>")
 
-    def refuse(self: Path, *args: object, **kw: object) -> int:
-        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+    def full(fd: int) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(Path, "write_text", refuse)
+    monkeypatch.setattr(cache.os, "fsync", full)
     assert scene.main(["--out", str(out), "--set", "terrain.resolution=0.2"]) == 1
-    assert _one_error_line(capsys, "mjgolf.scene") == f"mjgolf.scene: error: {out}: {os.strerror(errno.EROFS)}"
+    assert _one_error_line(capsys, "mjgolf.scene") == f"mjgolf.scene: error: {out}: {os.strerror(errno.ENOSPC)}"
+    assert out.read_text() == "<mujoco/>" and [p.name for p in tmp_path.iterdir()] == ["scene.xml"]
 
 
 def test_scene_out_name_too_long(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -157,4 +162,41 @@ def test_collect_bad_input_is_refused_before_anything_is_written(
 def test_cache_root_under_a_file_is_an_environment_fault(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "afile").write_text("")
     monkeypatch.setenv("MJGOLF_CACHE", str(tmp_path / "afile" / "cache"))
+    assert cli.run_cli("p", cache.cache_root) == cli.EXIT_ENVIRONMENT
+
+
+def test_collect_on_sigterm_is_one_line_and_leaves_no_build(
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SIGTERM ends a collection like Ctrl-C (exit 130, one line); a killed collection's build folder is removed
+    by the next one."""
+    monkeypatch.setenv("MJGOLF_CACHE", str(tmp_path))
+    dead = tmp_path / f".{cache.cache_dir(get_preset('paper')).name}.build-dead"
+    dead.mkdir()
+
+    def terminated(*args: object, **kwargs: object) -> None:
+        assert not dead.exists()  # cleaned under the write lock before the new build
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)
+
+    monkeypatch.setattr(collect, "build_set", terminated)
+    assert collect.main(["--n", "2"]) == cli.EXIT_INTERRUPTED
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["mjgolf.collect: interrupted"]
+    assert signal.getsignal(signal.SIGTERM) is not collect._terminate
+
+
+def test_a_failed_atomic_write_names_its_file(tmp_path: Path) -> None:
+    def full(f: object) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # a write() names no file
+
+    with pytest.raises(OSError) as info:
+        cache.atomic_write(tmp_path / "x.json", full)
+    assert info.value.filename == str(tmp_path / "x.json")
+    assert cli.describe_os_error(info.value) == f"{tmp_path / 'x.json'}: {os.strerror(errno.ENOSPC)}"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cache_root_of_an_unknown_user_is_an_environment_fault(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MJGOLF_CACHE", "~nosuchuser/x")
     assert cli.run_cli("p", cache.cache_root) == cli.EXIT_ENVIRONMENT

@@ -17,10 +17,11 @@ import pytest
 
 from mjgolf import eval as ev
 from mjgolf.config import get_preset
-from mjgolf.errors import RenderError
+from mjgolf.errors import CourtError, RenderError
 from mjgolf.provenance import DIGEST_NAME
 from mjgolf.record import Outcome, TrialRecord
 from mjgolf.runfolder import chain_values
+from mjgolf.terrain import check_hole
 from mjgolf.trial import run
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -343,3 +344,37 @@ def test_a_fifo_as_results_is_refused_without_blocking(
     os.mkfifo(run_dir / "results.jsonl")
     code, err = _main(capsys, "--resume", "--out", str(run_dir))
     assert code == 2 and len(err) == 1 and "results.jsonl is not a regular file" in err[0]
+
+
+# ------------------------------------------------------------------------------------------------ messages
+
+
+def test_best_practice_in_datasheet_mode_is_not_called_unknown(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["--method", "best+practice", "--set", "robot.limits=datasheet", "--n", "1", "--out", str(tmp_path / "r")]
+    code, err = _main(capsys, *args)
+    assert code == 2 and len(err) == 1 and "does not run with robot.limits=datasheet" in err[0]
+    assert "unknown method" not in err[0]
+
+
+def test_ring_height_outside_the_datasheet_mode_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """It would change nothing but the cache key (and so recollect everything)."""
+    code, err = _main(capsys, "--method", "oracle", "--set", "robot.ring_height=1.4", "--n", "1")
+    assert code == 2 and len(err) == 1 and "robot.ring_height" in err[0] and "datasheet only" in err[0]
+
+
+def test_a_hole_just_off_the_court_is_shown_exactly() -> None:
+    with pytest.raises(CourtError, match=r"hole \(9\.5000001, 0\) is off the court; allowed x in \[6\.5, 9\.5\]"):
+        check_hole(get_preset("paper"), (9.5000001, 0.0))
+
+
+def test_two_default_runs_in_the_same_second_get_two_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    now = ev._dt.datetime(2026, 1, 2, 3, 4, 5, tzinfo=ev._dt.UTC)
+    args = ev.build_parser().parse_args(["--method", "oracle", "--n", "1"])
+    first = ev.plan_run(args, now=now).out
+    first.mkdir(parents=True)
+    (first / "config.json").write_text("{}")
+    second = ev.plan_run(args, now=now).out
+    assert first == Path("runs/20260102T030405Z") and second != first and second.parent == first.parent

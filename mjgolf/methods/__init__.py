@@ -74,7 +74,7 @@ def get_method(name: str, preset: str | None = None, limits: str = "paper") -> M
     there is none, or if it does not run in the limits mode `limits`."""
     resolved = resolve(name, preset, limits)
     method = METHODS.get(resolved)
-    if method is None:
+    if method is None and resolve(name, preset) not in METHODS:
         raise ConfigError(f"unknown method {name!r}; valid methods: {', '.join(method_names())}")
     datasheet = resolved in DATASHEET_METHODS
     if limits == "datasheet" and not datasheet:
@@ -82,4 +82,6 @@ def get_method(name: str, preset: str | None = None, limits: str = "paper") -> M
         raise ConfigError(f"method {name!r} does not run with robot.limits=datasheet; valid there: {valid}")
     if limits != "datasheet" and datasheet and resolved != "oracle":
         raise ConfigError(f"method {name!r} needs robot.limits=datasheet (--set robot.limits=datasheet)")
+    if method is None:  # not reached: a name known only outside the datasheet mode is refused above
+        raise ConfigError(f"unknown method {name!r}; valid methods: {', '.join(method_names())}")
     return method

@@ -35,10 +35,11 @@ from typing import Any
 
 import numpy as np
 
-from mjgolf.cache import cache_dir, file_digest, read_json, umask_mode, write_json, write_lock
+from mjgolf.cache import cache_dir, file_digest, lock_path, read_json, umask_mode, write_json, write_lock
+from mjgolf.cli import describe_os_error
 from mjgolf.config import Config, get_preset
 from mjgolf.dataset import StrikeDataset
-from mjgolf.errors import ConfigError, DatasetError, MjgolfError
+from mjgolf.errors import ConfigError, DatasetError, EnvironmentFault, MjgolfError
 from mjgolf.strike import NoiseFloor, Standoff, collect_strikes, strike_fingerprint
 from mjgolf.strike.standoff import read_standoff, standoff_key
 from mjgolf.sysid.band import BAND_N, band_fingerprint, collect_band
@@ -310,6 +311,21 @@ def _fresh_dataset(cfg: Config, folder: Path) -> StrikeDataset | None:
     return ds
 
 
+def _check_writable(folder: Path, problem: DatasetError) -> None:
+    """`EnvironmentFault` naming `problem` (the bad file and the rebuild command) if the cache folder's write
+    lock cannot be taken (a read-only cache), instead of the lock file's own error."""
+    lock = lock_path(folder)
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        with open(lock, "a"):
+            pass
+    except OSError as exc:
+        raise EnvironmentFault(
+            f"{problem}; this cache cannot be written to rebuild it ({describe_os_error(exc)}): rebuild it where it "
+            "can be written, or set MJGOLF_CACHE to a writable folder"
+        ) from None
+
+
 def prepare_models(cfg: Config, log: Callable[[str], None] = _stderr) -> Path:
     """Make sure `cache_dir(cfg)` holds a consistent, fresh set and return the folder.
 
@@ -321,8 +337,8 @@ def prepare_models(cfg: Config, log: Callable[[str], None] = _stderr) -> Path:
     try:
         load_models(cfg, folder)
         return folder
-    except DatasetError:
-        pass
+    except DatasetError as exc:
+        _check_writable(folder, exc)
     with write_lock(folder):
         recover_set(folder)
         try:
