@@ -27,7 +27,11 @@ Cost and caching. A calibration simulates tens of impacts (about 1 s for the clu
 terrain drop). Each is memoised in-process (``functools.lru_cache``) and on disk under
 ``$MJGOLF_CACHE/contact/`` (`CALIBRATION_DIR`), keyed by its exact inputs and the code's version
 (`CALIBRATION_VERSION`); the JSON floats read back bit-for-bit, so a cached calibration equals a
-fresh one exactly. The club-ball law is per unit effective mass (negative `solref`) and a sphere
+fresh one exactly. A file records a digest of its entry and is checked when loaded: an edited file, or
+one whose values contradict what its inputs give in closed form (`_consistent`), is recalibrated.
+`calibration_digests` names the calibrations of a config for a run's provenance.
+
+The club-ball law is per unit effective mass (negative `solref`) and a sphere
 meets the box face along its normal whatever its radius, so its calibration depends on the
 restitution and the time step only: it runs with the reference masses and radius `CLUB_REF`
 (the ``paper`` values) whatever ball and head it is asked for (``tests/test_contact.py`` checks that

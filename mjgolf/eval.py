@@ -15,7 +15,7 @@ The sysid data and models, the shooting and everything else the planner uses com
 ``--set``. Each record stores its perturbation; ``config.json`` stores both options and ``--resume``
 requires them to match. ``--mismatch none`` plays the unperturbed world and gives the same results.
 
-A run folder holds ``config.json`` (the resolved config and the run's arguments), ``holes.csv``,
+A run folder holds ``config.json`` (the resolved config, the run's arguments and its provenance), ``holes.csv``,
 ``results.jsonl`` (one `mjgolf.record.TrialRecord` a line, appended and flushed as each trial
 finishes, in completion order), ``summary.json`` and ``summary.md`` (rewritten after every trial). The summary is
 computed from the records sorted by (method, index) and holds no wall-clock times, so a resumed run
@@ -30,8 +30,13 @@ with it (config, the set of methods, seed and holes), else the run is refused. `
 --n N`` grows a run of seeded holes to N holes: `mjgolf.holes.sample_holes` gives the same first rows
 for every n, so the finished trials are the first trials of the larger run and only the new holes
 run (``holes.csv`` and ``config.json`` are rewritten for N). Every stored record
-is validated (`TrialRecord.from_json`); an invalid one is refused with its line number, and only a
-torn last line (an interrupted write) is dropped.
+is validated (`mjgolf.runfolder.check_record`: the typed record, one of the run's trials with its
+seed, consistent fields) and checked against the record digest ``results.digest`` and the sha256 of
+``holes.csv`` in ``config.json`` (`mjgolf.provenance`); anything else is refused with its line number,
+and only a torn last line (an interrupted write) is dropped. ``config.json`` and every record name
+the code, contact calibrations, dataset and model files the run was planned with; ``--resume``
+refuses a run whose code or cache changed since, unless ``--accept-changes`` (recorded in
+``config.json``).
 
 Every argument is checked before anything is written, so a refused run leaves no folder. Bad
 input gives a one-line ``mjgolf.eval: error: ...`` on stderr and exit status 2; an interrupt
