@@ -218,7 +218,7 @@ def test_read_only_cache_serves_the_robot_methods(folder: Path, monkeypatch: pyt
     methods_base.models_for.cache_clear()  # load from this read-only copy, not a set cached by another test
     try:
         for method in ("ransac", "best"):
-            trial.prepare_method(method, CFG)
+            trial.prepare_method(method, CFG, world_apart=False)  # as mjgolf.eval in the model's own world
             rec = trial.run(method, (8.0, 0.0), CFG, 0, 0)
             assert rec.method == method and rec.result in set(Outcome)
             assert rec.result is not Outcome.INFEASIBLE or "Read-only" not in str(rec.to_json())

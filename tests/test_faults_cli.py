@@ -89,6 +89,14 @@ def test_scene_write_fails_with_an_os_error(
     assert out.read_text() == "<mujoco/>" and [p.name for p in tmp_path.iterdir()] == ["scene.xml"]
 
 
+@pytest.mark.parametrize("setting", ["ball.radius=1e-6", "ball.mass=1e-15"])
+def test_scene_tiny_ball_is_refused_before_writing(setting: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "scene.xml"
+    assert scene.main(["--out", str(out), "--set", setting]) == 2
+    assert "must lie in" in _one_error_line(capsys, "mjgolf.scene")
+    assert not out.exists()
+
+
 def test_scene_out_name_too_long(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert scene.main(["--out", str(tmp_path / ("n" * 300 + ".xml")), "--set", "terrain.resolution=0.2"]) == 1
     assert os.strerror(errno.ENAMETOOLONG) in _one_error_line(capsys, "mjgolf.scene")
@@ -103,6 +111,9 @@ def test_scene_out_name_too_long(tmp_path: Path, capsys: pytest.CaptureFixture) 
         (["--set", "sim.timestep=1e-7"], "sim.timestep must lie in [1e-05, 0.002] s"),
         (["--set", "terrain.seed=-1"], "terrain.seed must lie in [0, 4.29497e+09)"),
         (["--set", "court.half_size=1e-9"], "court.half_size must lie in [0.5, 10] m"),
+        (["--set", "ball.radius=1e-6"], "ball.radius must lie in [0.005, 0.2] m"),
+        (["--set", "ball.mass=1e-15"], "ball.mass must lie in [0.0001, 1] kg"),
+        (["--set", "name.x=1"], "unknown config key 'name.x'"),
         (["--hole", "20", "0"], "off the court"),
         (["--camera", "nope"], "unknown camera 'nope'; cameras: "),
     ],
@@ -146,6 +157,8 @@ def test_render_without_a_gl_context(
         (["--seed", str(2**32)], "--seed must be an integer in [0, 2**32)"),
         (["--out", "afile/sub"], "afile is a file, not a folder"),
         (["--n", "0"], "--n must lie in [1, 1048576], got 0"),
+        (["--n", "1000000000"], "--n must lie in [1, 1048576], got 1000000000"),
+        (["--set", "sim.gravity=1e-6"], "sim.gravity must lie in [1, 100] m/s^2"),
     ],
 )
 def test_collect_bad_input_is_refused_before_anything_is_written(

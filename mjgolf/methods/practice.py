@@ -46,11 +46,14 @@ import numpy as np
 
 from mjgolf import placement, practice, practiceball, practicefit, strike, tracker, world
 from mjgolf.config import Config
-from mjgolf.methods import place
 from mjgolf.methods.base import Method, Plan, TrialContext, models_for, robot_method, vec
 from mjgolf.methods.forward import plan as forward_plan
 from mjgolf.methods.local import forward_for as local_forward_for
 from mjgolf.methods.local import plan as local_plan
+from mjgolf.methods.place import artefacts as place_artefacts
+from mjgolf.methods.place import placement_for
+from mjgolf.methods.place import plan as place_plan
+from mjgolf.methods.place import prepare as place_prepare
 from mjgolf.methods.yaw import plan as yaw_plan
 from mjgolf.record import PracticeInfo, PracticeSwingInfo
 from mjgolf.scene import ball_start
@@ -253,7 +256,7 @@ def practice_method(
         " regulation; launch tracker, Gauss-Newton/Broyden correction, least squares over the swings on regulation).",
         adjust=practice_adjust(forward_for, shift_for=shift_for, settings_for=settings_for),
     )
-    artefacts = place.artefacts if prepare is place.prepare else None
+    artefacts = place_artefacts if prepare is place_prepare else None
     return dataclasses.replace(m, prepare=prepare, prepare_world_only=prepare is not None, artefacts=artefacts)
 
 
@@ -272,7 +275,7 @@ def place_shift(ctx: TrialContext, plan: Plan) -> Callable[[np.ndarray, np.ndarr
     """The placement model's world launch shift ``(u, d_world) -> dv`` in the plan's yawed pose."""
     if ctx.perturbation is None:
         return None
-    pm = place.placement_for(ctx.cfg)
+    pm = placement_for(ctx.cfg)
     psi = float(plan.info.psi) if plan.info is not None and plan.info.psi is not None else 0.0
     r = Rz(psi)
     return lambda u, d: r @ pm.shift(np.asarray(u, float)[:2], r.T @ np.asarray(d, float))[0]
@@ -282,5 +285,5 @@ METHODS: tuple[Method, ...] = (
     practice_method("forward+yaw", forward_plan, yaw_forward),
     practice_method("ransac+yaw", yaw_plan, yaw_forward),
     practice_method("local+yaw", local_plan, local_forward_for),
-    practice_method("forward+yaw+place", place.plan, place_forward, place_shift, place.prepare, place_settings),
+    practice_method("forward+yaw+place", place_plan, place_forward, place_shift, place_prepare, place_settings),
 )
