@@ -187,6 +187,8 @@ def read_results(
     where = where or f"cannot resume {plan.out}"
     path = plan.out / "results.jsonl"
     if not path.exists() and not path.is_symlink():
+        if rewrite and (plan.out / DIGEST_NAME).exists():
+            write_atomic(plan.out / DIGEST_NAME, "")  # the records were removed: so are their digests
         return {}
     text = _read_text(path, where)
     lines = text.splitlines()

@@ -314,3 +314,14 @@ def test_a_contact_calibration_is_checked_when_loaded(cache: Path, content: str)
     contact.terrain_contact.cache_clear()
     assert contact.terrain_contact(*args) == good
     assert contact._read_calibration(path, "terrain", key) == good  # rewritten
+
+
+def test_removed_records_run_again(run_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Records removed from the end (or the whole results.jsonl) are not an edit: those trials run again."""
+    first = (run_dir / "results.jsonl").read_text().splitlines()[0]
+    (run_dir / "results.jsonl").write_text(first + "\n")
+    assert _resume(capsys, run_dir)[0] == 0
+    (run_dir / "results.jsonl").unlink()
+    assert _resume(capsys, run_dir)[0] == 0
+    assert len(_lines(run_dir)) == 2
+    assert _resume(capsys, run_dir)[0] == 0  # and the digest follows
