@@ -32,6 +32,7 @@ from mjgolf.cli import ArgumentParser, add_config_args, config_from_args, run_cl
 from mjgolf.config import Config
 from mjgolf.dataset import StrikeDataset
 from mjgolf.errors import ConfigError
+from mjgolf.methods import preset_needs_band
 from mjgolf.strike import NoiseFloor, load_or_design
 from mjgolf.strike.collection import PROG
 from mjgolf.sysid.fit import SysidReport
@@ -74,7 +75,10 @@ def collect(
     folder = Path(out) if out is not None else cache_dir(cfg)
     with write_lock(folder):
         recover_set(folder)  # a set left aside by an interrupted commit; the builds of killed collections
-        built = build_set(cfg, folder, n, seed, backend, batch, x64, noise, fit, log=log, cache_owned=out is None)
+        band = preset_needs_band(cfg)  # the court band only where a default method uses it
+        built = build_set(
+            cfg, folder, n, seed, backend, batch, x64, noise, fit, log=log, cache_owned=out is None, band=band
+        )
     log(f"{PROG}: wrote {folder / 'strikes.npz'} and meta.json in {built.dataset.meta['timing']['wall_s']:.1f} s")
     return CollectResult(built.dataset, folder, built.noise, built.report)
 

@@ -67,6 +67,8 @@ from mjgolf.cli import ArgumentParser, describe_os_error, run_cli
 from mjgolf.config import Config, get_preset, parse_overrides
 from mjgolf.errors import ConfigError, EnvironmentFault, RunFolderError, RunWriteError, WorkerDied
 from mjgolf.holes import MAX_HOLES, read_holes_csv, sample_holes, write_holes_csv
+from mjgolf.methods import DATASHEET_DEFAULT_METHODS as DATASHEET_DEFAULTS
+from mjgolf.methods import DEFAULT_METHODS as PAPER_ROBOT_DEFAULTS
 from mjgolf.provenance import DIGEST_NAME, chain, holes_digest, record_provenance, run_provenance
 from mjgolf.record import TrialRecord
 from mjgolf.runfolder import (
@@ -85,8 +87,8 @@ from mjgolf.workers import INTERRUPT, Task, execute
 __all__ = ["RunFolderError", "EnvironmentFault", "RunPlan", "build_parser", "main", "plan_run", "run_plan", "summarize"]
 
 PROG = "mjgolf.eval"
-DEFAULT_METHODS = ["oracle", "ransac", "mlp", "ransac+yaw", "best"]  # best = forward+yaw (regulation: local+yaw)
-DATASHEET_DEFAULT_METHODS = ["oracle", "swing-nominal", "best"]  # robot.limits=datasheet: best = swing
+DEFAULT_METHODS = list(PAPER_ROBOT_DEFAULTS)  # best = forward+yaw+place (regulation: local+yaw)
+DATASHEET_DEFAULT_METHODS = list(DATASHEET_DEFAULTS)  # robot.limits=datasheet: best = swing
 LOCK_NAME = ".lock"
 SEED_LIMIT = 2**32  # seeds lie in [0, SEED_LIMIT) (numpy.random.SeedSequence words)
 

@@ -37,10 +37,11 @@ from mjgolf.config import Config
 from mjgolf.contact import calibration_digests
 from mjgolf.errors import RunFolderError
 from mjgolf.methods import get_method
-from mjgolf.sysid.store import BAND_FOLDER, MODEL_FILES
+from mjgolf.sysid.store import BAND_FOLDER
 
 __all__ = [
     "DIGEST_NAME",
+    "BAND_MODEL_FILES",
     "SET_MODEL_FILES",
     "chain",
     "check_chain",
@@ -52,7 +53,8 @@ __all__ = [
 ]
 
 DIGEST_NAME = "results.digest"
-SET_MODEL_FILES = (*MODEL_FILES, f"{BAND_FOLDER}/strikes.npz", "standoff.json")  # what load_models reads
+SET_MODEL_FILES = ("ransac.json", "mlp.npz", "forward.json", "standoff.json")  # what load_models reads
+BAND_MODEL_FILES = (f"{BAND_FOLDER}/strikes.npz", "local.json")  # and with the band (the local methods)
 
 
 @functools.lru_cache(maxsize=1)
@@ -83,7 +85,8 @@ def method_provenance(name: str, cfg: Config, world_apart: bool) -> dict[str, An
     if m.needs_models:
         folder = cache_dir(cfg)
         dataset = _digest(folder / "strikes.npz")
-        models.update((_rel(folder / f), _digest(folder / f)) for f in SET_MODEL_FILES)
+        files = (*SET_MODEL_FILES, *(BAND_MODEL_FILES if m.needs_band else ()))
+        models.update((_rel(folder / f), _digest(folder / f)) for f in files)
     if m.artefacts is not None and (world_apart or not m.prepare_world_only):
         models.update((_rel(p), _digest(p)) for p in m.artefacts(cfg))
     return {"dataset": dataset, "models": dict(sorted(models.items()))}

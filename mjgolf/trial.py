@@ -56,7 +56,7 @@ def prepare_method(name: str, cfg: Config, world_apart: bool = True) -> None:
     only with `world_apart`)."""
     m = get_method(name, cfg.name, cfg.robot.limits)
     if m.needs_models:
-        prepare_models(cfg, _stderr)
+        prepare_models(cfg, _stderr, band=m.needs_band)
     if m.prepare is not None and (world_apart or not m.prepare_world_only):
         m.prepare(cfg)
 

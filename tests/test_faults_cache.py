@@ -247,3 +247,19 @@ def test_a_foreign_strikes_file_is_refused_by_its_meta(folder: Path, tmp_path: P
     with pytest.raises(DatasetError, match="does not describe") as exc:
         store.load_models(CFG)
     _one_line_error(exc, "meta.json")
+
+
+def test_the_band_is_built_only_for_a_method_that_uses_it(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``paper``'s default methods do not use the court band: the set has none until a local method is
+    prepared, which adds the band and its local model without refitting or recollecting the rest."""
+    assert not (folder / "band").exists() and not (folder / "local.json").exists()
+    assert not store.load_models(CFG).local
+    with pytest.raises(DatasetError, match="band"):
+        store.load_models(CFG, band=True)
+    before = {name: (folder / name).read_bytes() for name in ARTEFACTS}
+    monkeypatch.setattr(store, "fit_models", lambda *a, **k: pytest.fail("the set is sound: no refit"))
+    monkeypatch.setattr(store, "collect_strikes", lambda *a, **k: pytest.fail("the set is sound: no collection"))
+    trial.prepare_method("local+yaw", CFG, world_apart=False)
+    assert store.load_models(CFG, band=True).local is not None
+    assert {name: (folder / name).read_bytes() for name in ARTEFACTS} == before
+    assert not any(".build-" in p.name for p in folder.parent.iterdir())

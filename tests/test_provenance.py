@@ -101,13 +101,17 @@ def test_model_methods_name_the_dataset_and_each_model_file(cache: Path, monkeyp
     """The sha256 of the set's files (stand-ins here) and, in a world apart, of the placement model."""
     monkeypatch.setenv("MJGOLF_CACHE", str(cache / "fake"))
     folder = cache_dir(CFG)
-    for i, name in enumerate(["strikes.npz", *provenance.SET_MODEL_FILES]):
+    for i, name in enumerate(["strikes.npz", *provenance.SET_MODEL_FILES, *provenance.BAND_MODEL_FILES]):
         (folder / name).parent.mkdir(parents=True, exist_ok=True)
         (folder / name).write_bytes(bytes([i]))
     part = provenance.method_provenance("ransac", CFG, world_apart=False)
     assert part["dataset"] == provenance._digest(folder / "strikes.npz")
     assert sorted(part["models"]) == sorted(f"{folder.name}/{f}" for f in provenance.SET_MODEL_FILES)
     assert len(set(part["models"].values())) == len(provenance.SET_MODEL_FILES)
+    local = provenance.method_provenance("local+yaw", CFG, world_apart=False)["models"]
+    assert sorted(local) == sorted(
+        f"{folder.name}/{f}" for f in (*provenance.SET_MODEL_FILES, "band/strikes.npz", "local.json")
+    )
     apart = provenance.method_provenance("best", CFG, world_apart=True)["models"]
     assert any(k.endswith("placement.json") for k in apart)
     assert not any(k.endswith("placement.json") for k in provenance.method_provenance("best", CFG, False)["models"])

@@ -11,12 +11,15 @@ randomised worlds (issue 16).
 
 from __future__ import annotations
 
+from mjgolf.config import Config
 from mjgolf.errors import ConfigError
 from mjgolf.methods import forward, local, mlp, oracle, place, practice, ransac, robust, swing, yaw
 from mjgolf.methods.base import Launch, Method, Plan, TrialContext
 
 __all__ = [
     "ALIASES",
+    "DATASHEET_DEFAULT_METHODS",
+    "DEFAULT_METHODS",
     "METHODS",
     "PRESET_ALIASES",
     "Launch",
@@ -24,7 +27,9 @@ __all__ = [
     "Plan",
     "TrialContext",
     "get_method",
+    "default_methods",
     "method_names",
+    "preset_needs_band",
     "resolve",
 ]
 
@@ -54,6 +59,23 @@ PRESET_ALIASES: dict[str, dict[str, str]] = {"regulation": {"best": "local+yaw",
 # experiments/datasheet/paper_strike.py), and `best` is the whole-arm swing
 DATASHEET_METHODS = ("oracle", "swing", "swing-nominal")
 DATASHEET_ALIASES = {"best": "swing"}
+
+
+# the methods of a run without --method: the paper's robot (best = forward+yaw+place, regulation: local+yaw), and
+# robot.limits=datasheet (best = swing)
+DEFAULT_METHODS = ("oracle", "ransac", "mlp", "ransac+yaw", "best")
+DATASHEET_DEFAULT_METHODS = ("oracle", "swing-nominal", "best")
+
+
+def default_methods(cfg: Config) -> tuple[str, ...]:
+    """The methods a run of `cfg` evaluates without ``--method``."""
+    return DATASHEET_DEFAULT_METHODS if cfg.datasheet else DEFAULT_METHODS
+
+
+def preset_needs_band(cfg: Config) -> bool:
+    """Whether a default method of `cfg` plans with the court band's local model (``mjgolf collect`` builds
+    it then; otherwise the first such method builds it when it is prepared)."""
+    return any(get_method(m, cfg.name, cfg.robot.limits).needs_band for m in default_methods(cfg))
 
 
 def method_names() -> list[str]:

@@ -49,6 +49,7 @@ __all__ = [
     "Plan",
     "TrialContext",
     "TrialTimeout",
+    "local_models_for",
     "robot_method",
     "robot_trial",
     "shooter_for",
@@ -62,6 +63,12 @@ __all__ = [
 def models_for(cfg: Config) -> SysidModels:
     """The sysid models of `cfg`, loaded and checked once per process (read-only, `load_models`)."""
     return load_models(cfg)
+
+
+@functools.lru_cache(maxsize=4)
+def local_models_for(cfg: Config) -> SysidModels:
+    """The sysid models of `cfg` with the court band's local model (``local`` methods), loaded once per process."""
+    return load_models(cfg, band=True)
 
 
 @functools.lru_cache(maxsize=4)
@@ -152,6 +159,8 @@ class Method:
     prepare_world_only: bool = False
     # the files of those other artefacts (``artefacts(cfg)``): their sha256 goes into every record's provenance
     artefacts: Callable[[Config], list[Path]] | None = None
+    # the method plans with the court-band dataset's local model (`local_models_for`): prepared with the set
+    needs_band: bool = False
 
 
 @dataclass(frozen=True)
@@ -289,7 +298,14 @@ def robot_trial(ctx: TrialContext, plan_fn: Callable[[TrialContext], Plan], adju
     )
 
 
-def robot_method(name: str, plan_fn: Callable[[TrialContext], Plan], doc: str, adjust: Adjust | None = None) -> Method:
+def robot_method(
+    name: str,
+    plan_fn: Callable[[TrialContext], Plan],
+    doc: str,
+    adjust: Adjust | None = None,
+    needs_band: bool = False,
+) -> Method:
     """A robot method from its plan function (the models are prepared before the trials); `adjust`: see
-    `robot_trial`."""
-    return Method(name, doc, functools.partial(robot_trial, plan_fn=plan_fn, adjust=adjust), needs_models=True)
+    `robot_trial`; `needs_band`: see `Method`."""
+    run = functools.partial(robot_trial, plan_fn=plan_fn, adjust=adjust)
+    return Method(name, doc, run, needs_models=True, needs_band=needs_band)

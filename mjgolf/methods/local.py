@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mjgolf.methods.base import Plan, TrialContext, models_for, robot_method, vec
+from mjgolf.methods.base import Plan, TrialContext, local_models_for, robot_method, vec
 from mjgolf.methods.yaw import yawed_plan
 from mjgolf.reach import yaw_invariants
 from mjgolf.record import PlanInfo
@@ -49,7 +49,7 @@ def plan_local(
 
 
 def plan(ctx: TrialContext) -> Plan:
-    models = models_for(ctx.cfg)
+    models = local_models_for(ctx.cfg)
     return plan_local(ctx.shooter, ball_start(ctx.cfg), ctx.scene.hole_pos, models.local, models.standoff)
 
 
@@ -80,7 +80,7 @@ def forward_for(ctx: TrialContext, plan: Plan) -> Callable[[np.ndarray], np.ndar
     """The practice swings' forward model (`mjgolf.methods.practice`): `local_forward` around the plan's
     launch, with the plan's yaw."""
     psi = float(plan.info.psi) if plan.info is not None and plan.info.psi is not None else 0.0
-    return local_forward(models_for(ctx.cfg).local, plan.v0, psi, np.asarray(plan.qdot, float))
+    return local_forward(local_models_for(ctx.cfg).local, plan.v0, psi, np.asarray(plan.qdot, float))
 
 
-METHOD = robot_method("local+yaw", plan, "Local quadratic on the court-band dataset, yaw frame.")
+METHOD = robot_method("local+yaw", plan, "Local quadratic on the court-band dataset, yaw frame.", needs_band=True)

@@ -246,6 +246,7 @@ def practice_method(
     shift_for: ShiftFor | None = None,
     prepare: Callable[[Config], object] | None = None,
     settings_for: Callable[[str], PracticeSettings] | None = None,
+    needs_band: bool = False,
 ) -> Method:
     """``<base>+practice``: the base's plan, then up to `K_MAX` practice swings (`SETTINGS` per preset) on
     freshly placed balls, corrected with `forward_for` (and `shift_for`, see `practice_adjust`)."""
@@ -255,6 +256,7 @@ def practice_method(
         f"{base} with up to {K_MAX} practice swings on freshly placed balls ({SETTINGS['regulation'].k_max} on"
         " regulation; launch tracker, Gauss-Newton/Broyden correction, least squares over the swings on regulation).",
         adjust=practice_adjust(forward_for, shift_for=shift_for, settings_for=settings_for),
+        needs_band=needs_band,
     )
     artefacts = place_artefacts if prepare is place_prepare else None
     return dataclasses.replace(m, prepare=prepare, prepare_world_only=prepare is not None, artefacts=artefacts)
@@ -284,6 +286,6 @@ def place_shift(ctx: TrialContext, plan: Plan) -> Callable[[np.ndarray, np.ndarr
 METHODS: tuple[Method, ...] = (
     practice_method("forward+yaw", forward_plan, yaw_forward),
     practice_method("ransac+yaw", yaw_plan, yaw_forward),
-    practice_method("local+yaw", local_plan, local_forward_for),
+    practice_method("local+yaw", local_plan, local_forward_for, needs_band=True),
     practice_method("forward+yaw+place", place_plan, place_forward, place_shift, place_prepare, place_settings),
 )

@@ -2,9 +2,11 @@
 
 A set is a folder (normally `mjgolf.cache.cache_dir`) with ``strikes.npz`` + ``meta.json`` (the
 dataset), ``ransac.json``, ``mlp.npz``, ``forward.json`` (the models), ``sysid_report.json``,
-``standoff.json`` (the nominal pre-hit pose), ``sampler.json`` (the command distribution), and the
+``standoff.json`` (the nominal pre-hit pose), ``sampler.json`` (the command distribution), and, once a
+method that uses it was prepared or where the preset's default methods use it (``regulation``), the
 court-band dataset ``band/`` (``strikes.npz`` + ``meta.json``, `mjgolf.sysid.band`, struck at the same
-stand-off) with its local model ``local.json`` (`mjgolf.sysid.local`).
+stand-off) with its local model ``local.json`` (`mjgolf.sysid.local`); `prepare_models` with ``band``
+adds them to a sound set without refitting the rest.
 
 * **Built as one set** (`build_set`): collected and fitted in a temporary folder beside the target,
   then renamed into place (the old set is renamed aside first and deleted after). An interrupt
@@ -66,7 +68,7 @@ class SysidModels:
     ransac: RansacModel
     mlp: MLPModel
     forward: ForwardModel
-    local: LocalStrikeModel  # k-NN local quadratic on the band dataset (``local+yaw``)
+    local: LocalStrikeModel | None  # k-NN local quadratic on the band dataset (``local+yaw``); None: not loaded
     standoff: Standoff  # the nominal pre-hit pose the dataset was collected at
     report: dict[str, Any]  # sysid_report.json
     dataset_hash: str  # sha256 of strikes.npz
@@ -104,15 +106,17 @@ def provenance(dataset_hash: str, cfg: Config) -> dict[str, str]:
 # ------------------------------------------------------------------------------------------- loading
 
 
-def load_models(cfg: Config, folder: Path | None = None) -> SysidModels:
-    """Load and check the set of `cfg` (default folder `cache_dir(cfg)`); read-only.
+def load_models(cfg: Config, folder: Path | None = None, band: bool = False) -> SysidModels:
+    """Load and check the set of `cfg` (default folder `cache_dir(cfg)`); read-only. With `band`, also the
+    court-band dataset and its local model (the ``local`` methods), which the set holds only once such a
+    method was prepared or the preset's methods use it (`prepare_models`).
 
     Raises `DatasetError` naming the file and the rebuild command if anything is missing, damaged,
     stale (other code or config) or fitted on another dataset.
     """
     folder = Path(folder) if folder is not None else cache_dir(cfg)
     try:
-        return _load(cfg, folder)
+        return _load(cfg, folder, band)
     except DatasetError as exc:
         raise DatasetError(f"{exc}; rebuild it with `{rebuild_command(cfg)}`") from exc
 
@@ -168,7 +172,7 @@ def _load_band(cfg: Config, folder: Path, standoff: Standoff) -> tuple[StrikeDat
     return ds, h
 
 
-def _load(cfg: Config, folder: Path) -> SysidModels:
+def _load(cfg: Config, folder: Path, with_band: bool) -> SysidModels:
     ds, h = _load_dataset(cfg, folder)
     ransac = RansacModel.load(folder / "ransac.json")
     mlp = MLPModel.load(folder / "mlp.npz")
@@ -178,10 +182,15 @@ def _load(cfg: Config, folder: Path) -> SysidModels:
     standoff = read_standoff(folder / "standoff.json", standoff_key(cfg))
     report = read_json(folder / "sysid_report.json", "sysid report")
     _check_fitted_on(folder / "sysid_report.json", report.get("fitted_on"), cfg, h)
+    local = _load_local(cfg, folder, standoff) if with_band else None
+    return SysidModels(folder, ds, ransac, mlp, forward, local, standoff, report, h, cfg.key())
+
+
+def _load_local(cfg: Config, folder: Path, standoff: Standoff) -> LocalStrikeModel:
     band, band_h = _load_band(cfg, folder, standoff)
     local = LocalStrikeModel.load(folder / "local.json", band)
     _check_fitted_on(folder / "local.json", local.fitted_on, cfg, band_h, local_fingerprint())
-    return SysidModels(folder, ds, ransac, mlp, forward, local, standoff, report, h, cfg.key())
+    return local
 
 
 # ------------------------------------------------------------------------------------------ building
@@ -234,10 +243,12 @@ def build_set(
     dataset: StrikeDataset | None = None,
     log: Callable[[str], None] = _stderr,
     cache_owned: bool = False,
+    band: bool = True,
 ) -> BuiltSet:
     """Collect `n` strikes (or reuse `dataset`, whose folder must be `folder`) and fit the models in a
     temporary folder beside `folder`, then rename it into place. Hold `write_lock(folder)` around it.
-    A `folder` that holds other files is refused unless `cache_owned` (a cache folder: replaced whole)."""
+    A `folder` that holds other files is refused unless `cache_owned` (a cache folder: replaced whole).
+    Without `band` the court band and its local model are not collected (a sound one of `folder` is kept)."""
     t_start = time.perf_counter()
     folder = Path(folder)
     if not cache_owned:
@@ -267,7 +278,7 @@ def build_set(
             ds.meta.setdefault("timing", {})["fit_s"] = time.perf_counter() - t0
             log(report.summary())
             t0 = time.perf_counter()
-            _build_band(cfg, folder, tmp, min(BAND_N, max(len(ds), 4 * K_NEIGHBOURS)), log)
+            _build_band(cfg, folder, tmp, band_size(len(ds)), log, collect=band)
             ds.meta.setdefault("timing", {})["band_s"] = time.perf_counter() - t0
         ds.meta.setdefault("timing", {})["wall_s"] = time.perf_counter() - t_start
         write_json(tmp / "meta.json", ds.meta, indent=2, sort_keys=True)
@@ -278,10 +289,15 @@ def build_set(
     return BuiltSet(folder, ds, nf, report)
 
 
-def _build_band(cfg: Config, folder: Path, tmp: Path, n: int, log: Callable[[str], None]) -> None:
+def band_size(n_strikes: int) -> int:
+    """The size of the court-band dataset of a set of `n_strikes` strikes."""
+    return min(BAND_N, max(n_strikes, 4 * K_NEIGHBOURS))
+
+
+def _build_band(cfg: Config, folder: Path, tmp: Path, n: int, log: Callable[[str], None], collect: bool = True) -> None:
     """Into the build folder `tmp`: the band dataset of `n` strikes (reused from `folder` if sound, fresh,
-    of that size and struck at this set's stand-off, else collected at ``tmp/standoff.json``'s) and its
-    local model ``local.json``."""
+    of that size and struck at this set's stand-off, else collected at ``tmp/standoff.json``'s, unless not
+    `collect`: then there is none) and its local model ``local.json``."""
     standoff = read_standoff(tmp / "standoff.json", standoff_key(cfg))
     band = tmp / BAND_FOLDER
     try:
@@ -293,6 +309,8 @@ def _build_band(cfg: Config, folder: Path, tmp: Path, n: int, log: Callable[[str
             shutil.copyfile(folder / BAND_FOLDER / name, band / name)
     except DatasetError:
         shutil.rmtree(band, ignore_errors=True)
+        if not collect:
+            return
         log(f"mjgolf: collecting the court-band dataset ({n} strikes) for the local model")
         ds = collect_band(cfg, standoff, n, seed=0, log=log)
         band.mkdir(exist_ok=True)
@@ -326,32 +344,58 @@ def _check_writable(folder: Path, problem: DatasetError) -> None:
         ) from None
 
 
-def prepare_models(cfg: Config, log: Callable[[str], None] = _stderr) -> Path:
-    """Make sure `cache_dir(cfg)` holds a consistent, fresh set and return the folder.
+def prepare_models(cfg: Config, log: Callable[[str], None] = _stderr, band: bool = False) -> Path:
+    """Make sure `cache_dir(cfg)` holds a consistent, fresh set (with `band`, with the court band and its
+    local model) and return the folder.
 
     Collects (`DEFAULT_N` strikes, seed 0, backend ``auto``) and fits if the set is missing, stale or
-    damaged; refits only if the dataset is sound. Call it in the parent process, before workers start;
-    they only `load_models`. A read-only cache with a valid set works (no lock is taken then).
+    damaged; refits only if the dataset is sound; adds only the band if the rest is sound. Call it in the
+    parent process, before workers start; they only `load_models`. A read-only cache with a valid set
+    works (no lock is taken then).
     """
     folder = cache_dir(cfg)
     try:
-        load_models(cfg, folder)
+        load_models(cfg, folder, band)
         return folder
     except DatasetError as exc:
         _check_writable(folder, exc)
     with write_lock(folder):
         recover_set(folder)
         try:
-            load_models(cfg, folder)  # another process may have built it meanwhile
+            load_models(cfg, folder, band)  # another process may have built it meanwhile
             return folder
         except DatasetError as exc:
             reason = str(exc).split("; rebuild it with")[0]
+        if band and _add_band(cfg, folder, log):
+            return folder
         ds = _fresh_dataset(cfg, folder)
         if ds is not None:
             log(f"mjgolf: {reason}; refitting the models in {folder}")
-            build_set(cfg, folder, dataset=ds, log=log, cache_owned=True)
+            build_set(cfg, folder, dataset=ds, log=log, cache_owned=True, band=band)
         else:
             log(f"mjgolf: {reason}; collecting the strike dataset in {folder}")
-            build_set(cfg, folder, n=DEFAULT_N, log=log, cache_owned=True)
-        load_models(cfg, folder)
+            build_set(cfg, folder, n=DEFAULT_N, log=log, cache_owned=True, band=band)
+        load_models(cfg, folder, band)
     return folder
+
+
+def _add_band(cfg: Config, folder: Path, log: Callable[[str], None]) -> bool:
+    """Under the write lock: add the court band and its local model to a set that is sound without them
+    (False: it is not; it is then rebuilt). The band is built beside the set and renamed into it, then
+    ``local.json`` is written; an interrupt leaves the set without a band, or a band without its model."""
+    try:
+        models = load_models(cfg, folder)
+    except DatasetError:
+        return False
+    tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.build-"))
+    try:
+        tmp.chmod(umask_mode(0o777))
+        shutil.copyfile(folder / "standoff.json", tmp / "standoff.json")
+        _build_band(cfg, folder, tmp, band_size(len(models.dataset)), log)
+        shutil.rmtree(folder / BAND_FOLDER, ignore_errors=True)
+        os.replace(tmp / BAND_FOLDER, folder / BAND_FOLDER)
+        os.replace(tmp / "local.json", folder / "local.json")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    load_models(cfg, folder, band=True)
+    return True
