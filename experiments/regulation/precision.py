@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     cfg = get_preset(args.preset)
     tol = np.asarray(args.tol)
-    prepare_models(cfg)
+    prepare_models(cfg, band=True)  # with the court band (precision compares the local model on it)
     cached = load_models(cfg)
     band = StrikeDataset.load(cached.folder / BAND_FOLDER, expect_config_key=cfg.key())
     rng = np.random.default_rng(1)
