@@ -1,5 +1,8 @@
 """The run folder of `mjgolf.eval`: the resolved `RunPlan`, the checks that a stored run may be resumed
-with the requested options, reading its finished records, and atomic writes of its files."""
+with the requested options (config, methods, seed, holes and their digest, provenance: `check_resumable`,
+`check_provenance`), its ``config.json`` (`run_meta`), reading and validating its finished records
+against the run and the record digest (`read_results`, `check_record`; `mjgolf.provenance`), and atomic
+writes of its files."""
 
 from __future__ import annotations
 
