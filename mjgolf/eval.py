@@ -15,7 +15,7 @@ The sysid data and models, the shooting and everything else the planner uses com
 ``--set``. Each record stores its perturbation; ``config.json`` stores both options and ``--resume``
 requires them to match. ``--mismatch none`` plays the unperturbed world and gives the same results.
 
-A run folder holds ``config.json`` (the resolved config and the run's arguments), ``holes.csv``,
+A run folder holds ``config.json`` (the resolved config, the run's arguments and its provenance), ``holes.csv``,
 ``results.jsonl`` (one `mjgolf.record.TrialRecord` a line, appended and flushed as each trial
 finishes, in completion order), ``summary.json`` and ``summary.md`` (rewritten after every trial). The summary is
 computed from the records sorted by (method, index) and holds no wall-clock times, so a resumed run
@@ -30,8 +30,13 @@ with it (config, the set of methods, seed and holes), else the run is refused. `
 --n N`` grows a run of seeded holes to N holes: `mjgolf.holes.sample_holes` gives the same first rows
 for every n, so the finished trials are the first trials of the larger run and only the new holes
 run (``holes.csv`` and ``config.json`` are rewritten for N). Every stored record
-is validated (`TrialRecord.from_json`); an invalid one is refused with its line number, and only a
-torn last line (an interrupted write) is dropped.
+is validated (`mjgolf.runfolder.check_record`: the typed record, one of the run's trials with its
+seed, consistent fields) and checked against the record digest ``results.digest`` and the sha256 of
+``holes.csv`` in ``config.json`` (`mjgolf.provenance`); anything else is refused with its line number,
+and only a torn last line (an interrupted write) is dropped. ``config.json`` and every record name
+the code, contact calibrations, dataset and model files the run was planned with; ``--resume``
+refuses a run whose code or cache changed since, unless ``--accept-changes`` (recorded in
+``config.json``).
 
 Every argument is checked before anything is written, so a refused run leaves no folder. Bad
 input gives a one-line ``mjgolf.eval: error: ...`` on stderr and exit status 2; an interrupt
@@ -58,12 +63,23 @@ from typing import Any
 from tqdm import tqdm
 
 from mjgolf import __version__, report, world
-from mjgolf.cli import ArgumentParser, run_cli
+from mjgolf.cli import ArgumentParser, describe_os_error, run_cli
 from mjgolf.config import Config, get_preset, parse_overrides
 from mjgolf.errors import ConfigError, EnvironmentFault, RunFolderError, RunWriteError, WorkerDied
-from mjgolf.holes import read_holes_csv, sample_holes, write_holes_csv
+from mjgolf.holes import MAX_HOLES, read_holes_csv, sample_holes, write_holes_csv
+from mjgolf.methods import DATASHEET_DEFAULT_METHODS as DATASHEET_DEFAULTS
+from mjgolf.methods import DEFAULT_METHODS as PAPER_ROBOT_DEFAULTS
+from mjgolf.provenance import DIGEST_NAME, chain, holes_digest, record_provenance, run_provenance
 from mjgolf.record import TrialRecord
-from mjgolf.runfolder import RunPlan, check_resumable, read_results, write_atomic
+from mjgolf.runfolder import (
+    RunPlan,
+    chain_values,
+    check_provenance,
+    check_resumable,
+    read_results,
+    run_meta,
+    write_atomic,
+)
 from mjgolf.stats import method_summary, wilson_interval
 from mjgolf.trial import get_method, method_names, prepare_method, trial_seed
 from mjgolf.workers import INTERRUPT, Task, execute
@@ -71,8 +87,8 @@ from mjgolf.workers import INTERRUPT, Task, execute
 __all__ = ["RunFolderError", "EnvironmentFault", "RunPlan", "build_parser", "main", "plan_run", "run_plan", "summarize"]
 
 PROG = "mjgolf.eval"
-DEFAULT_METHODS = ["oracle", "ransac", "mlp", "ransac+yaw", "best"]  # best = forward+yaw (regulation: local+yaw)
-DATASHEET_DEFAULT_METHODS = ["oracle", "swing-nominal", "best"]  # robot.limits=datasheet: best = swing
+DEFAULT_METHODS = list(PAPER_ROBOT_DEFAULTS)  # best = forward+yaw+place (regulation: local+yaw)
+DATASHEET_DEFAULT_METHODS = list(DATASHEET_DEFAULTS)  # robot.limits=datasheet: best = swing
 LOCK_NAME = ".lock"
 SEED_LIMIT = 2**32  # seeds lie in [0, SEED_LIMIT) (numpy.random.SeedSequence words)
 
@@ -123,6 +139,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --resume and a larger --n: add holes to a seeded run (its holes stay the first rows)",
     )
     ap.add_argument(
+        "--accept-changes",
+        action="store_true",
+        help="with --resume: continue although the code or the cached models changed since the run started "
+        "(recorded in config.json; each record names what it was planned with)",
+    )
+    ap.add_argument(
         "--video",
         type=int,
         default=0,
@@ -158,6 +180,20 @@ def _load_json(path: Path) -> Any:
         raise RunFolderError(f"cannot read {path}: {exc}") from None
 
 
+def _default_out(now: _dt.datetime) -> Path:
+    """``runs/<UTC timestamp>``, or ``runs/<UTC timestamp>-<pid>`` if a run started in the same second."""
+    out = Path("runs") / now.strftime("%Y%m%dT%H%M%SZ")
+    return out if not out.exists() else out.with_name(f"{out.name}-{os.getpid()}")
+
+
+def _is_utf8(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def _check_new_folder(out: Path) -> None:
     try:
         if out.exists() and (not out.is_dir() or any(p.name != LOCK_NAME for p in out.iterdir())):
@@ -169,15 +205,19 @@ def _check_new_folder(out: Path) -> None:
     parent = next((p for p in out.absolute().parents if p.exists()), None)
     if parent is not None and not parent.is_dir():
         raise RunFolderError(f"cannot create run folder {out}: {parent} is not a folder")
-    if any(len(part.encode()) > 255 for part in out.parts):
+    if any(len(os.fsencode(part)) > 255 for part in out.parts):
         raise RunFolderError(f"cannot create run folder {out}: a path component is too long (over 255 bytes)")
 
 
 def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPlan:
     """Resolve the arguments (and, with --resume, the stored run) into a validated `RunPlan`; writes nothing."""
     stored: dict[str, Any] | None = None
+    if args.out is not None and not _is_utf8(str(args.out)):
+        raise ConfigError(f"--out {ascii(args.out)} is not valid UTF-8; the run's files name their folder in UTF-8")
     if getattr(args, "extend", False) and not args.resume:
         raise ConfigError("--extend needs --resume (it grows an existing run folder)")
+    if getattr(args, "accept_changes", False) and not args.resume:
+        raise ConfigError("--accept-changes needs --resume (it continues an existing run)")
     if args.resume:
         if args.out is None:
             raise RunFolderError("--resume needs --out DIR, the run folder to complete")
@@ -189,7 +229,7 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
             raise RunFolderError(f"cannot resume {out}: {out / 'config.json'} is not an mjgolf.eval config")
     else:
         now = now or _dt.datetime.now(_dt.UTC)
-        out = Path(args.out) if args.out is not None else Path("runs") / now.strftime("%Y%m%dT%H%M%SZ")
+        out = Path(args.out) if args.out is not None else _default_out(now)
         _check_new_folder(out)
     old = stored["run"] if stored else {}
 
@@ -221,8 +261,8 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
         holes_file = str(args.holes)
     elif args.n is not None or args.seed is not None or not stored:
         n = args.n if args.n is not None else old.get("n", 100)
-        if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
-            raise ConfigError(f"--n must be a positive number of holes, got {n}")
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 < n <= MAX_HOLES:
+            raise ConfigError(f"--n must be a positive number of holes, at most {MAX_HOLES:,}, got {n}")
         holes = sample_holes(cfg, n, seed)
         holes_file = None
     else:  # resume with neither --holes, --n nor --seed: the folder's holes
@@ -247,7 +287,22 @@ def plan_run(args: argparse.Namespace, now: _dt.datetime | None = None) -> RunPl
         "world_set": list(world_sets),
         "mismatch": mismatch,
     }
-    plan = RunPlan(out, cfg, methods, holes, seed, bool(args.resume), int(jobs), run_args, video, world_cfg, mismatch)
+    accept = bool(getattr(args, "accept_changes", False))
+    plan = RunPlan(
+        out,
+        cfg,
+        methods,
+        holes,
+        seed,
+        bool(args.resume),
+        int(jobs),
+        run_args,
+        video,
+        world_cfg,
+        mismatch,
+        stored,
+        accept,
+    )
     if stored is not None:
         check_resumable(plan, stored, extend=bool(getattr(args, "extend", False)))
     return plan
@@ -308,16 +363,17 @@ def run_plan(plan: RunPlan, progress: bool | None = None) -> dict[str, Any]:
             # the sysid models, then the method's own artefacts (best+dr's randomised model, the datasheet
             # swing's model, the placement model)
             prepare_method(m, plan.cfg, world_apart)
+        prov = run_provenance(plan.cfg, plan.methods, plan.world_cfg)
     except OSError as exc:
-        where = f"{exc.filename}: " if exc.filename else ""
-        raise EnvironmentFault(f"cannot prepare the sysid models: {where}{exc.strerror or exc}") from None
+        raise EnvironmentFault(f"cannot prepare the sysid models: {describe_os_error(exc)}") from None
+    changes = check_provenance(plan, prov)
     created = not plan.resume and not plan.out.exists()
     try:
         if not plan.resume:
             plan.out.mkdir(parents=True, exist_ok=True)
         lock = _lock_folder(plan.out)
         try:
-            return _run_locked(plan, progress)
+            return _run_locked(plan, progress, prov, changes)
         finally:
             lock.close()
     except OSError as exc:
@@ -325,6 +381,10 @@ def run_plan(plan: RunPlan, progress: bool | None = None) -> dict[str, Any]:
             _remove_new_folder(plan.out)
         name = exc.filename if exc.filename is not None else plan.out
         raise RunWriteError(f"cannot write run folder {plan.out}: {name}: {exc.strerror or exc}") from None
+    except Exception:
+        if created:
+            _remove_new_folder(plan.out)  # a refused run leaves no folder
+        raise
 
 
 def _remove_new_folder(out: Path) -> None:
@@ -339,29 +399,15 @@ def _remove_new_folder(out: Path) -> None:
         pass  # best effort: the error that brought us here is reported
 
 
-def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
+def _run_locked(plan: RunPlan, progress: bool | None, prov: dict[str, Any], changes: list[str]) -> dict[str, Any]:
     out = plan.out
-    meta: dict[str, Any] | None = None  # a new run's config.json, or a grown one's (--extend, checked in plan_run)
-    if not plan.resume:
-        meta = {
-            "config": plan.cfg.to_dict(),
-            "config_key": plan.cfg.key(),
-            "run": plan.run_args,
-            "jobs": plan.jobs,
-            "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-            "argv": sys.argv[1:],
-            "mjgolf_version": __version__,
-        }
-    elif len(read_holes_csv(out / "holes.csv", plan.cfg)) < len(plan.holes):
-        meta = _load_json(out / "config.json")
-        meta["run"]["n"] = len(plan.holes)
-        meta.setdefault("extended", []).append(
-            {"n": len(plan.holes), "utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
-        )
-    if meta is not None:
+    meta, write_holes = run_meta(plan, prov, changes, __version__)
+    done = read_results(plan, plan.stored)  # validated before anything is rewritten
+    if write_holes:
         write_holes_csv(out / "holes.csv", plan.holes)
+    meta["holes_sha256"] = holes_digest(out / "holes.csv")
+    if meta != plan.stored:
         write_atomic(out / "config.json", json.dumps(meta, indent=2, sort_keys=True) + "\n")
-    done = read_results(plan)
     todo = [k for k in plan.keys if k not in done]
     tasks: list[Task] = [
         (
@@ -387,10 +433,16 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
         file=sys.stderr,
         dynamic_ncols=True,
     )
-    with open(out / "results.jsonl", "a") as fh:
+    digest = [(chain_values(_lines(out / "results.jsonl")) or [""])[-1]]
+    with open(out / DIGEST_NAME, "a") as dh, open(out / "results.jsonl", "a") as fh:
 
         def on_record(obj: dict[str, Any]) -> None:
-            fh.write(json.dumps(obj, sort_keys=True) + "\n")
+            obj["provenance"] = record_provenance(prov, obj["method"])
+            line = json.dumps(obj, sort_keys=True)
+            digest[0] = chain(digest[0], line)
+            dh.write(digest[0] + "\n")  # the digest first: an interrupt never leaves a record without one
+            dh.flush()
+            fh.write(line + "\n")
             fh.flush()
             rec = TrialRecord.from_json(obj)
             records[rec.key] = rec
@@ -405,6 +457,11 @@ def _run_locked(plan: RunPlan, progress: bool | None) -> dict[str, Any]:
             bar.close()
     report.write_report(out, records.values(), methods=plan.methods)  # summary.md with the figures
     return summary
+
+
+def _lines(path: Path) -> list[str]:
+    """The lines of a run file (none if it does not exist yet)."""
+    return path.read_text().splitlines() if path.exists() else []
 
 
 def main(argv: Sequence[str] | None = None) -> int:

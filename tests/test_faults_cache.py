@@ -20,7 +20,7 @@ import pytest
 
 from mjgolf import cache, trial
 from mjgolf.config import get_preset
-from mjgolf.errors import DatasetError
+from mjgolf.errors import DatasetError, EnvironmentFault
 from mjgolf.methods import base as methods_base
 from mjgolf.record import Outcome
 from mjgolf.strike import sampler as sampler_mod
@@ -225,9 +225,48 @@ def test_read_only_cache_serves_the_robot_methods(folder: Path, monkeypatch: pyt
     methods_base.models_for.cache_clear()  # load from this read-only copy, not a set cached by another test
     try:
         for method in ("ransac", "best"):
-            trial.prepare_method(method, CFG)
+            trial.prepare_method(method, CFG, world_apart=False)  # as mjgolf.eval in the model's own world
             rec = trial.run(method, (8.0, 0.0), CFG, 0, 0)
             assert rec.method == method and rec.result in set(Outcome)
             assert rec.result is not Outcome.INFEASIBLE or "Read-only" not in str(rec.to_json())
     finally:
         methods_base.models_for.cache_clear()
+
+
+def test_a_corrupt_model_in_a_read_only_cache_names_the_file_and_the_rebuild(
+    folder: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Not only the write lock that cannot be taken: the bad file and the command that rebuilds it."""
+    (folder / "forward.json").write_text("[]")
+    _make_read_only(str(folder.parent), monkeypatch)
+    with pytest.raises(EnvironmentFault) as exc:
+        store.prepare_models(CFG, log=lambda s: None)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.index("forward.json") < msg.index("writelock")
+    assert "python -m mjgolf.collect --preset paper" in msg and "cannot be written to rebuild it" in msg
+
+
+def test_a_foreign_strikes_file_is_refused_by_its_meta(folder: Path, tmp_path: Path) -> None:
+    """A strikes.npz copied into the cache without its meta.json: the meta no longer describes it."""
+    other = tmp_path / "other"
+    store.build_set(CFG, other, n=N // 2, seed=5, backend="cpu", noise=False, fit=False, log=lambda s: None)
+    shutil.copyfile(other / "strikes.npz", folder / "strikes.npz")
+    with pytest.raises(DatasetError, match="does not describe") as exc:
+        store.load_models(CFG)
+    _one_line_error(exc, "meta.json")
+
+
+def test_the_band_is_built_only_for_a_method_that_uses_it(folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``paper``'s default methods do not use the court band: the set has none until a local method is
+    prepared, which adds the band and its local model without refitting or recollecting the rest."""
+    assert not (folder / "band").exists() and not (folder / "local.json").exists()
+    assert not store.load_models(CFG).local
+    with pytest.raises(DatasetError, match="band"):
+        store.load_models(CFG, band=True)
+    before = {name: (folder / name).read_bytes() for name in ARTEFACTS}
+    monkeypatch.setattr(store, "fit_models", lambda *a, **k: pytest.fail("the set is sound: no refit"))
+    monkeypatch.setattr(store, "collect_strikes", lambda *a, **k: pytest.fail("the set is sound: no collection"))
+    trial.prepare_method("local+yaw", CFG, world_apart=False)
+    assert store.load_models(CFG, band=True).local is not None
+    assert {name: (folder / name).read_bytes() for name in ARTEFACTS} == before
+    assert not any(".build-" in p.name for p in folder.parent.iterdir())

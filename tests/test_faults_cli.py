@@ -5,14 +5,17 @@ from __future__ import annotations
 
 import errno
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import mujoco
 import pytest
 
 from mjgolf import cache, cli, collect, render, scene
+from mjgolf.config import get_preset
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -73,15 +76,25 @@ def test_out_in_a_read_only_folder(
 def test_scene_write_fails_with_an_os_error(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
-    """The folder turns read-only (or the disk fills) between the check and the write."""
+    """The disk fills between the check and the write: the old file stays whole (the write is atomic)."""
     out = tmp_path / "scene.xml"
+    out.write_text("<mujoco/>")
 
-    def refuse(self: Path, *args: object, **kw: object) -> int:
-        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+    def full(fd: int) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(Path, "write_text", refuse)
+    monkeypatch.setattr(cache.os, "fsync", full)
     assert scene.main(["--out", str(out), "--set", "terrain.resolution=0.2"]) == 1
-    assert _one_error_line(capsys, "mjgolf.scene") == f"mjgolf.scene: error: {out}: {os.strerror(errno.EROFS)}"
+    assert _one_error_line(capsys, "mjgolf.scene") == f"mjgolf.scene: error: {out}: {os.strerror(errno.ENOSPC)}"
+    assert out.read_text() == "<mujoco/>" and [p.name for p in tmp_path.iterdir()] == ["scene.xml"]
+
+
+@pytest.mark.parametrize("setting", ["ball.radius=1e-6", "ball.mass=1e-15"])
+def test_scene_tiny_ball_is_refused_before_writing(setting: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "scene.xml"
+    assert scene.main(["--out", str(out), "--set", setting]) == 2
+    assert "must lie in" in _one_error_line(capsys, "mjgolf.scene")
+    assert not out.exists()
 
 
 def test_scene_out_name_too_long(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -98,6 +111,9 @@ def test_scene_out_name_too_long(tmp_path: Path, capsys: pytest.CaptureFixture) 
         (["--set", "sim.timestep=1e-7"], "sim.timestep must lie in [1e-05, 0.002] s"),
         (["--set", "terrain.seed=-1"], "terrain.seed must lie in [0, 4.29497e+09)"),
         (["--set", "court.half_size=1e-9"], "court.half_size must lie in [0.5, 10] m"),
+        (["--set", "ball.radius=1e-6"], "ball.radius must lie in [0.005, 0.2] m"),
+        (["--set", "ball.mass=1e-15"], "ball.mass must lie in [0.0001, 1] kg"),
+        (["--set", "name.x=1"], "unknown config key 'name.x'"),
         (["--hole", "20", "0"], "off the court"),
         (["--camera", "nope"], "unknown camera 'nope'; cameras: "),
     ],
@@ -140,7 +156,9 @@ def test_render_without_a_gl_context(
         (["--seed", "-1"], "--seed must be an integer in [0, 2**32), got -1"),
         (["--seed", str(2**32)], "--seed must be an integer in [0, 2**32)"),
         (["--out", "afile/sub"], "afile is a file, not a folder"),
-        (["--n", "0"], "--n must be >= 1"),
+        (["--n", "0"], "--n must lie in [1, 1048576], got 0"),
+        (["--n", "1000000000"], "--n must lie in [1, 1048576], got 1000000000"),
+        (["--set", "sim.gravity=1e-6"], "sim.gravity must lie in [1, 100] m/s^2"),
     ],
 )
 def test_collect_bad_input_is_refused_before_anything_is_written(
@@ -157,4 +175,41 @@ def test_collect_bad_input_is_refused_before_anything_is_written(
 def test_cache_root_under_a_file_is_an_environment_fault(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "afile").write_text("")
     monkeypatch.setenv("MJGOLF_CACHE", str(tmp_path / "afile" / "cache"))
+    assert cli.run_cli("p", cache.cache_root) == cli.EXIT_ENVIRONMENT
+
+
+def test_collect_on_sigterm_is_one_line_and_leaves_no_build(
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SIGTERM ends a collection like Ctrl-C (exit 130, one line); a killed collection's build folder is removed
+    by the next one."""
+    monkeypatch.setenv("MJGOLF_CACHE", str(tmp_path))
+    dead = tmp_path / f".{cache.cache_dir(get_preset('paper')).name}.build-dead"
+    dead.mkdir()
+
+    def terminated(*args: object, **kwargs: object) -> None:
+        assert not dead.exists()  # cleaned under the write lock before the new build
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)
+
+    monkeypatch.setattr(collect, "build_set", terminated)
+    assert collect.main(["--n", "2"]) == cli.EXIT_INTERRUPTED
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["mjgolf.collect: interrupted"]
+    assert signal.getsignal(signal.SIGTERM) is not collect._terminate
+
+
+def test_a_failed_atomic_write_names_its_file(tmp_path: Path) -> None:
+    def full(f: object) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # a write() names no file
+
+    with pytest.raises(OSError) as info:
+        cache.atomic_write(tmp_path / "x.json", full)
+    assert info.value.filename == str(tmp_path / "x.json")
+    assert cli.describe_os_error(info.value) == f"{tmp_path / 'x.json'}: {os.strerror(errno.ENOSPC)}"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cache_root_of_an_unknown_user_is_an_environment_fault(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MJGOLF_CACHE", "~nosuchuser/x")
     assert cli.run_cli("p", cache.cache_root) == cli.EXIT_ENVIRONMENT

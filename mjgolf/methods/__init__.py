@@ -11,12 +11,15 @@ randomised worlds (issue 16).
 
 from __future__ import annotations
 
+from mjgolf.config import Config
 from mjgolf.errors import ConfigError
 from mjgolf.methods import forward, local, mlp, oracle, place, practice, ransac, robust, swing, yaw
 from mjgolf.methods.base import Launch, Method, Plan, TrialContext
 
 __all__ = [
     "ALIASES",
+    "DATASHEET_DEFAULT_METHODS",
+    "DEFAULT_METHODS",
     "METHODS",
     "PRESET_ALIASES",
     "Launch",
@@ -24,7 +27,9 @@ __all__ = [
     "Plan",
     "TrialContext",
     "get_method",
+    "default_methods",
     "method_names",
+    "preset_needs_band",
     "resolve",
 ]
 
@@ -56,6 +61,23 @@ DATASHEET_METHODS = ("oracle", "swing", "swing-nominal")
 DATASHEET_ALIASES = {"best": "swing"}
 
 
+# the methods of a run without --method: the paper's robot (best = forward+yaw+place, regulation: local+yaw), and
+# robot.limits=datasheet (best = swing)
+DEFAULT_METHODS = ("oracle", "ransac", "mlp", "ransac+yaw", "best")
+DATASHEET_DEFAULT_METHODS = ("oracle", "swing-nominal", "best")
+
+
+def default_methods(cfg: Config) -> tuple[str, ...]:
+    """The methods a run of `cfg` evaluates without ``--method``."""
+    return DATASHEET_DEFAULT_METHODS if cfg.datasheet else DEFAULT_METHODS
+
+
+def preset_needs_band(cfg: Config) -> bool:
+    """Whether a default method of `cfg` plans with the court band's local model (``mjgolf collect`` builds
+    it then; otherwise the first such method builds it when it is prepared)."""
+    return any(get_method(m, cfg.name, cfg.robot.limits).needs_band for m in default_methods(cfg))
+
+
 def method_names() -> list[str]:
     """The names `get_method` accepts (methods and aliases), sorted."""
     return sorted([*METHODS, *ALIASES])
@@ -74,7 +96,7 @@ def get_method(name: str, preset: str | None = None, limits: str = "paper") -> M
     there is none, or if it does not run in the limits mode `limits`."""
     resolved = resolve(name, preset, limits)
     method = METHODS.get(resolved)
-    if method is None:
+    if method is None and resolve(name, preset) not in METHODS:
         raise ConfigError(f"unknown method {name!r}; valid methods: {', '.join(method_names())}")
     datasheet = resolved in DATASHEET_METHODS
     if limits == "datasheet" and not datasheet:
@@ -82,4 +104,6 @@ def get_method(name: str, preset: str | None = None, limits: str = "paper") -> M
         raise ConfigError(f"method {name!r} does not run with robot.limits=datasheet; valid there: {valid}")
     if limits != "datasheet" and datasheet and resolved != "oracle":
         raise ConfigError(f"method {name!r} needs robot.limits=datasheet (--set robot.limits=datasheet)")
+    if method is None:  # not reached: a name known only outside the datasheet mode is refused above
+        raise ConfigError(f"unknown method {name!r}; valid methods: {', '.join(method_names())}")
     return method
