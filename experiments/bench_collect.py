@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -165,6 +166,29 @@ def ratio_table(mj_rows: Sequence[Sequence[object]], pb: dict[float, list[object
     return table("mjgolf vs PyBullet serial (ratio of strikes/s, same run)", rows, head)
 
 
+def collect_table(cfg, paper: list[object] | None) -> str:
+    """The whole ``python -m mjgolf.collect --n 6500 --backend cpu`` (dataset and every fit of the preset's
+    methods, in a fresh cache) against PyBullet's 6,500 serial strikes at 1/200 s (from its rate above)."""
+    import json
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "MJGOLF_CACHE": tmp}
+        cmd = [sys.executable, "-m", "mjgolf.collect", "--preset", cfg.name, "--n", "6500", "--backend", "cpu"]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        meta = json.loads(next(Path(tmp).glob(f"{cfg.name}-*/meta.json")).read_text())
+    t = meta.get("timing", {})
+    pb_s = 6500 / float(paper[6]) if paper and isinstance(paper[6], float) else None
+    ratio = f"{wall / pb_s:.2f}" if pb_s else "-"
+    head = ["command wall s", "collect_s", "fit_s", "setup_s", "PyBullet 6,500 serial s", "ratio"]
+    row = [f"{wall:.1f}", f"{t.get('collect_s', 0):.1f}", f"{t.get('fit_s', 0):.1f}", f"{t.get('setup_s', 0):.1f}"]
+    row += [f"{pb_s:.1f}" if pb_s else "-", ratio]
+    return table("The whole collection, fits included, against PyBullet's 6,500 serial strikes (same run)", [row], head)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="CPU backends only, small batches")
@@ -177,6 +201,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--mjx-cpu-batch", type=int, default=None, help="MJX-on-CPU batch (default 32, quick 8)")
     ap.add_argument("--no-mjx-cpu", action="store_true", help="skip MJX on the CPU (a minute of compilation)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--collect", action="store_true", help="also time the whole `mjgolf.collect --n 6500` (fits included)"
+    )
     add_config_args(ap)
     args = ap.parse_args(argv)
     try:
@@ -236,6 +263,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     paper = pb.get(PB_PAPER_TIMESTEP)
     here = f"; measured here: {1e3 / paper[6]:.3g} ms a strike ({paper[6]:.4g} strikes/s)" if paper else ""
     print(f"\nAnchor: {PAPER_ANCHOR}{here}.")
+    if args.collect:
+        print()
+        print(collect_table(cfg, paper))
     print()
     nf = strike.noise_floor(CpuBackend(setup).run, design.mean, design.cov)
     print(

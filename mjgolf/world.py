@@ -65,13 +65,9 @@ The relative sizes multiply the world config's nominal value (the planner's, aft
 A draw is reproducible: the same seed and level give an identical `Perturbation` (the whole draw
 comes from one ``np.random.Generator`` fed by the seed, in a fixed order).
 
-Cost: a changed restitution needs a new contact calibration (about 1 s, `mjgolf.contact`). The club-ball
-restitution is therefore drawn on a grid of `RESTITUTION_STEP` = 0.001 about the nominal (a tenth of
-the realistic std; the nominal itself is a grid point), and the calibrations are cached on disk keyed
-by their inputs. The club's calibration depends on the restitution only (not on the ball's mass or
-radius), so after a few dozen trials every world's club contact is cached; the terrain and tee
-calibrations (0.3 s each) depend on the ball too and are computed once per hole and shared by the
-methods of a run.
+Cost: a changed restitution needs a new contact calibration (about 1 s, `mjgolf.contact`), so the
+club-ball restitution is drawn on a grid of `RESTITUTION_STEP` = 0.001 about the nominal, and the
+calibrations are cached on disk keyed by their inputs (docs/mismatch.md, "Cost").
 """
 
 from __future__ import annotations

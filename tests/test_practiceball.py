@@ -255,3 +255,16 @@ def test_shifted_forward_is_the_forward_model_at_zero_offset(nominal):
     assert np.array_equal(v, v_f) and np.array_equal(p, p_f)
     v1, _ = ShiftedForward(nominal.forward, pm, np.array([1e-3, 0.0, 0.0])).predict(q)
     assert not np.array_equal(v1, v_f)
+
+
+@pytest.mark.slow
+def test_best_practice_is_best_in_the_models_own_world_on_the_funnel(nominal):
+    """In the model's own world the first practice launch is within the funnel's tolerance, so the loop
+    stops at it and the real stroke is `best`'s: the same record but for the practice part."""
+    from mjgolf.trial import run
+
+    a = run("best+practice", (7.6, 1.1), CFG, 0, 3).to_json()
+    b = run("best", (7.6, 1.1), CFG, 0, 3).to_json()
+    assert a["practice_swings"] == 1 and a["practice_converged"]
+    keep = ("result", "success", "v_launch", "qdot_cmd", "landing", "final_pos", "miss_distance")
+    assert {k: a[k] for k in keep} == {k: b[k] for k in keep}
