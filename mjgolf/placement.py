@@ -48,8 +48,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjgolf.ballbox import drawn_mass, drawn_restitution
 from mjgolf.config import Config
-from mjgolf.world import LEVELS, PARAMS, REG_MASS_MAX, RESTITUTION_STEP, TEE_OFFSET_MAX, Perturbation
+from mjgolf.world import LEVELS, PARAMS, TEE_OFFSET_MAX, Perturbation
 
 __all__ = [
     "CAMERA_SIGMA",
@@ -107,14 +108,8 @@ def draw_practice_ball(p: Perturbation, world_cfg: Config, rng: np.random.Genera
     setup = (1.0 - SEAT_SHARE) * t_dev + math.sqrt(SEAT_SHARE * (1.0 - SEAT_SHARE)) * sig * rng.standard_normal()
     seat = math.sqrt(SEAT_SHARE) * sig * rng.standard_normal()
     dz = (setup + seat) - t_dev  # relative to the real ball's seat
-    b = world_cfg.ball
-    de = RESTITUTION_STEP * round(s["restitution"] * rng.standard_normal() / RESTITUTION_STEP)
-    e = float(np.clip(b.restitution + de, 0.0, 1.0)) if de != 0 else b.restitution
-    zm = rng.standard_normal()
-    if world_cfg.name == "regulation":
-        mass = min(b.mass * (1.0 - s["ball_mass"] * abs(zm)), REG_MASS_MAX)
-    else:
-        mass = b.mass * (1.0 + s["ball_mass"] * zm)
+    e = drawn_restitution(world_cfg.ball.restitution, s["restitution"], rng.standard_normal())
+    mass = drawn_mass(world_cfg, s["ball_mass"], rng.standard_normal())
     return BallPlacement((dx, dy, float(dz)), e, float(mass))
 
 

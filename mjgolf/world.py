@@ -83,16 +83,15 @@ import mujoco
 import numpy as np
 
 from mjgolf import strike
+from mjgolf.ballbox import REG_MASS_MAX, RESTITUTION_STEP, drawn_mass, drawn_restitution  # noqa: F401 (re-exported)
 from mjgolf.config import Config, override, parse_overrides, validate
 from mjgolf.errors import ConfigError
 from mjgolf.massprops import HEAD_GEOM, add_geom_mass, nominal_head_mass, scale_servo_gains
 
 ARM_ACTUATORS = tuple(f"actuator{i}" for i in range(1, 8))  # the position servos of joint1..joint7
 STRIKE_ACTUATORS = ("actuator7", "actuator6")  # columns of the strike command (as `mjgolf.strike`)
-REG_MASS_MAX = 0.04593  # kg, Rules of Golf (Equipment Rules, Part 4): mass not greater than 45.93 g
 REG_RADIUS_MIN = 0.021335  # m, Rules of Golf: diameter not less than 42.67 mm
 TEE_OFFSET_MAX = 0.004  # m, |offset| per axis; the tee post's half width is mjgolf.scene.TEE_HALF = 6 mm
-RESTITUTION_STEP = 0.001  # the restitution is drawn on this grid about the nominal (cached calibrations)
 FRI_DIFF_WINDOW = 0.002  # s, the joint velocity is a position difference over this window (2 samples at 1 kHz)
 
 
@@ -259,14 +258,12 @@ def draw_perturbation(level: str, seed: int | np.random.SeedSequence, cfg: Confi
     b, t = cfg.ball, cfg.terrain
     regulation = cfg.name == "regulation"
 
-    de = RESTITUTION_STEP * round(s["restitution"] * rng.standard_normal() / RESTITUTION_STEP)
-    e = float(np.clip(b.restitution + de, 0.0, 1.0)) if de != 0 else b.restitution
+    e = drawn_restitution(b.restitution, s["restitution"], rng.standard_normal())
     zm, zr = rng.standard_normal(2)
+    mass = drawn_mass(cfg, s["ball_mass"], zm)
     if regulation:
-        mass = min(b.mass * (1.0 - s["ball_mass"] * abs(zm)), REG_MASS_MAX)
         radius = max(b.radius * (1.0 + s["ball_radius"] * abs(zr)), REG_RADIUS_MIN)
     else:
-        mass = b.mass * (1.0 + s["ball_mass"] * zm)
         radius = b.radius * (1.0 + s["ball_radius"] * zr)
     head = 1.0 + s["head_mass"] * rng.standard_normal()
     alpha = max(cfg.sim.drag_alpha * (1.0 + s["drag_alpha"] * rng.standard_normal()), 0.0)
