@@ -4,6 +4,7 @@ prisms."""
 from __future__ import annotations
 
 import copy
+import gc
 import math
 
 import mujoco
@@ -74,3 +75,19 @@ def test_an_unregistered_green_refuses_to_step() -> None:
     paper = build_scene(get_preset("paper")).model
     assert mujoco.mj_name2id(paper, mujoco.mjtObj.mjOBJ_BODY, ground.PLANE) < 0
     ground.follow(paper, mujoco.MjData(paper))  # no box: nothing to do
+
+
+def test_a_kept_scene_stays_registered_however_many_models_follow() -> None:
+    """A cached scene (the practice green, the planner's lidded hole) outlives many trials' scenes in a worker:
+    its green must stay registered while the model lives, and a dropped model must leave the registry."""
+    sc = build_scene(get_preset("regulation"))
+    data = launch_ball(sc, [5.0, 0.0, 0.3], [0.0, 0.0, 0.0])
+    empty = mujoco.MjModel.from_xml_string("<mujoco/>")
+    before = len(ground._FOLLOWERS)
+    for _ in range(600):  # models without the box, as a long worker registers them
+        ground.follow(copy.copy(empty), mujoco.MjData(empty))
+    gc.collect()
+    assert len(ground._FOLLOWERS) <= before + 1  # the dropped copies are gone
+    ground.follow(sc.model, data)  # still registered: no SimulationError
+    mujoco.mj_kinematics(sc.model, data)
+    assert data.xpos[sc.model.body(ground.PLANE).id][2] > -1.0

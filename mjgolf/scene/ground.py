@@ -29,6 +29,7 @@ planner, the physics probes); a model without the plane is left alone.
 from __future__ import annotations
 
 import math
+import weakref
 
 import mujoco
 import numpy as np
@@ -45,9 +46,10 @@ THICK = 0.02  # m, half thickness
 REFRESH = 0.003  # m of ball travel between tangent updates
 PARK_Z = -10.0  # m, where the box waits while the ball is over the hole's pieces
 FD = 1e-4  # m, central-difference step of the surface's gradient
-MAX_MODELS = 256  # registered models kept (a model dropped from here raises in `follow`, never falls through)
 
-_FOLLOWERS: dict[int, tuple[mujoco.MjModel, _Follower | None]] = {}
+# id(model) -> (a weak reference to the model, its follower): an entry lives as long as its model, so a scene
+# kept in a cache stays registered however many models a long-running worker builds after it
+_FOLLOWERS: dict[int, tuple[weakref.ref, _Follower | None]] = {}
 
 
 def is_analytic(cfg: Config) -> bool:
@@ -106,9 +108,13 @@ def register(model: mujoco.MjModel, terrain: Terrain, cfg: Config) -> None:
 
 
 def _remember(model: mujoco.MjModel, follower: _Follower | None) -> None:
-    while len(_FOLLOWERS) >= MAX_MODELS:  # the oldest first: scenes of finished trials
-        del _FOLLOWERS[next(iter(_FOLLOWERS))]
-    _FOLLOWERS[id(model)] = (model, follower)
+    key = id(model)
+
+    def forget(ref: weakref.ref) -> None:  # the model is gone: its id may be reused
+        if _FOLLOWERS.get(key, (None,))[0] is ref:
+            del _FOLLOWERS[key]
+
+    _FOLLOWERS[key] = (weakref.ref(model, forget), follower)
 
 
 def follow(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -119,7 +125,7 @@ def follow(model: mujoco.MjModel, data: mujoco.MjData) -> None:
             model): the ball would fall through the green.
     """
     hit = _FOLLOWERS.get(id(model))
-    if hit is None or hit[0] is not model:
+    if hit is None or hit[0]() is not model:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PLANE) >= 0:
             raise SimulationError("this model's analytic green has no terrain registered (build it with build_scene)")
         _remember(model, None)

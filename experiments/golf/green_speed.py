@@ -1,0 +1,190 @@
+"""Success against the world's green speed: why a method that cannot read the green misses, and by how much.
+
+Each record stores the world it was played in; its ``rolling_friction`` over the planner's (the run's config) is
+the green-speed factor that `mjgolf.world.perturbation` drew (log-normal, 15 % at ``realistic``). This groups the
+trials of one or more run folders by that factor and gives each method's success rate per group (Wilson 95 %),
+and the band of factors over which the method holes at least half its balls.
+
+A run of ``oracle`` with ``--set play.oracle_world=false`` (the exact launch, planned on the model's green, into
+the perturbed world) is the ceiling of any method that does not read the green: it strikes perfectly and still
+plays the wrong green.
+
+    python -m experiments.golf.green_speed runs/golf-s0 runs/ceil-s0 --out docs/results/golf-green
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from mjgolf.errors import MjgolfError
+from mjgolf.run.report import RunReadError, read_run
+from mjgolf.run.stats import wilson_interval
+
+EDGES = (0.0, 0.85, 0.90, 0.95, 1.0, 1.05, 1.10, 1.15, math.inf)  # green-speed factor (world / model rolling friction)
+
+
+def _label(method: str, oracle_world: bool) -> str:
+    return method if oracle_world or method != "oracle" else "oracle on the model's green"
+
+
+def load(folders: list[Path]) -> dict[str, list[tuple[float, bool]]]:
+    """(factor, holed) per method label, over all folders."""
+    out: dict[str, list[tuple[float, bool]]] = defaultdict(list)
+    for folder in folders:
+        cfg = _config(folder)
+        model = cfg["terrain"]["rolling_friction"]
+        world = bool(cfg.get("play", {}).get("oracle_world", False))
+        for r in read_run(folder):
+            if r.perturbation is None:
+                continue
+            out[_label(r.method, world)].append((r.perturbation.rolling_friction / model, r.success))
+    return out
+
+
+def split_errors(folder: Path) -> dict[str, dict[str, float]]:
+    """Per robot method of `folder` (records with a shot choice) beside its oracle: the sources of the speed error."""
+    model = _config(folder)["terrain"]["rolling_friction"]
+    recs = read_run(folder)
+    need = {r.index: float(np.linalg.norm(r.v0)) for r in recs if r.method == "oracle" and r.v0 is not None}
+    rows: dict[str, list[tuple[float, float, float, float]]] = defaultdict(list)
+    for r in recs:
+        choice = r.swing.shot_choice if r.swing is not None else None
+        if choice is None or r.index not in need or r.perturbation is None:
+            continue
+        c = choice.candidates[choice.chosen]
+        v0 = float(np.linalg.norm(c.v0))
+        rows[r.method].append(
+            (
+                math.log(r.perturbation.rolling_friction / model),
+                math.log(v0 / need[r.index]),
+                math.log(float(np.linalg.norm(r.swing.v_launch)) / v0),
+                (c.catch_hi - c.catch_lo) / 2 / v0,
+            )
+        )
+    return {method: summarise(np.array(rs)) for method, rs in rows.items()}
+
+
+def summarise(a: np.ndarray) -> dict[str, float]:
+    """Rows (ln green factor, ln plan / need, ln launch / plan, catch half-width): the error's sources."""
+    slope, icpt = np.polyfit(a[:, 0], a[:, 1], 1)
+    rest = a[:, 1] - (slope * a[:, 0] + icpt)
+    return {
+        "n": len(a),
+        "plan": float(a[:, 1].std()),
+        "green slope": float(slope),
+        "green": float(abs(slope) * a[:, 0].std()),
+        "rest of the world": float(rest.std()),
+        "strike": float(a[:, 2].std()),
+        "catch half-width": float(np.median(a[:, 3])),
+    }
+
+
+def split_table(folder: Path, split: dict[str, dict[str, float]]) -> str:
+    keys = ["n", "plan", "green", "green slope", "rest of the world", "strike", "catch half-width"]
+    lines = [
+        f"`{folder.name}`: standard deviations of the log speed errors (catch: median)",
+        "",
+        "| method | " + " | ".join(keys) + " |",
+        "|" + "---|" * (len(keys) + 1),
+    ]
+    for m, d in split.items():
+        lines.append(f"| {m} | {d['n']} | " + " | ".join(f"{d[k]:.4f}" for k in keys[1:]) + " |")
+    return "\n".join(lines)
+
+
+def _config(folder: Path) -> dict:
+    try:
+        return json.loads((folder / "config.json").read_text())["config"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise RunReadError(f"{folder} is not a run folder: {type(exc).__name__}: {exc}") from None
+
+
+def _bin(f: float) -> int:
+    return next(i for i in range(len(EDGES) - 1) if EDGES[i] <= f < EDGES[i + 1])
+
+
+def _edge(i: int) -> str:
+    lo, hi = EDGES[i], EDGES[i + 1]
+    return f"< {hi:.2f}" if lo == 0 else (f">= {lo:.2f}" if math.isinf(hi) else f"{lo:.2f}-{hi:.2f}")
+
+
+def table(data: dict[str, list[tuple[float, bool]]]) -> str:
+    head = ["method", "all"] + [_edge(i) for i in range(len(EDGES) - 1)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, rows in data.items():
+        cells = [_cell(sum(h for _, h in rows), len(rows))]
+        for i in range(len(EDGES) - 1):
+            mine = [h for f, h in rows if _bin(f) == i]
+            cells.append(_cell(sum(mine), len(mine)))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _cell(k: int, n: int) -> str:
+    if n == 0:
+        return "-"
+    lo, hi = wilson_interval(k, n)
+    return f"{k}/{n} [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def plot(data: dict[str, list[tuple[float, bool]]], path: Path) -> None:
+    import matplotlib  # the plot only: the table needs no matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for j, (label, rows) in enumerate(data.items()):
+        xs, ys, lo, hi = [], [], [], []
+        for i in range(len(EDGES) - 1):
+            mine = [(f, h) for f, h in rows if _bin(f) == i]
+            if not mine:
+                continue
+            k, n = sum(h for _, h in mine), len(mine)
+            a, b = wilson_interval(k, n)
+            xs.append(sum(f for f, _ in mine) / n)
+            ys.append(k / n)
+            lo.append(k / n - a)
+            hi.append(b - k / n)
+        ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=2, color=f"C{j}", label=label)
+    ax.axvline(1.0, color="k", lw=0.6)
+    ax.set_xlabel("green-speed factor: world / model rolling friction")
+    ax.set_ylabel("holed (Wilson 95 %)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title("Success against the world's green speed")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, help="mjgolf.eval run folders")
+    ap.add_argument("--out", type=Path, default=Path("runs/golf-green"))
+    args = ap.parse_args(argv)
+    try:
+        data = load(args.runs)
+    except MjgolfError as exc:
+        print(f"green_speed: error: {exc}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    text = "# Success against the green-speed factor\n\n" + table(data) + "\n"
+    for folder in args.runs:
+        split = split_errors(folder)
+        if split:
+            text += "\n" + split_table(folder, split) + "\n"
+    (args.out / "green_speed.md").write_text(text)
+    plot(data, args.out / "green_speed.png")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
