@@ -26,6 +26,7 @@ import numpy as np
 from mjgolf.errors import MjgolfError
 from mjgolf.run.report import RunReadError, read_run
 from mjgolf.run.stats import wilson_interval
+from mjgolf.trial.record import TrialRecord
 
 EDGES = (0.0, 0.85, 0.90, 0.95, 1.0, 1.05, 1.10, 1.15, math.inf)  # green-speed factor (world / model rolling friction)
 
@@ -34,24 +35,31 @@ def _label(method: str, oracle_world: bool) -> str:
     return method if oracle_world or method != "oracle" else "oracle on the model's green"
 
 
-def load(folders: list[Path]) -> dict[str, list[tuple[float, bool]]]:
-    """(factor, holed) per method label, over all folders."""
+Run = tuple[Path, dict, list[TrialRecord]]  # a run folder, its resolved config and its records
+
+
+def read(folder: Path) -> Run:
+    """The folder's config and records, read once (`RunReadError` for a folder that is not a run)."""
+    return folder, _config(folder), read_run(folder)
+
+
+def load(runs: list[Run]) -> dict[str, list[tuple[float, bool]]]:
+    """(factor, holed) per method label, over all runs."""
     out: dict[str, list[tuple[float, bool]]] = defaultdict(list)
-    for folder in folders:
-        cfg = _config(folder)
+    for _, cfg, recs in runs:
         model = cfg["terrain"]["rolling_friction"]
         world = bool(cfg.get("play", {}).get("oracle_world", False))
-        for r in read_run(folder):
+        for r in recs:
             if r.perturbation is None:
                 continue
             out[_label(r.method, world)].append((r.perturbation.rolling_friction / model, r.success))
     return out
 
 
-def split_errors(folder: Path) -> dict[str, dict[str, float]]:
-    """Per robot method of `folder` (records with a shot choice) beside its oracle: the sources of the speed error."""
-    model = _config(folder)["terrain"]["rolling_friction"]
-    recs = read_run(folder)
+def split_errors(run: Run) -> dict[str, dict[str, float]]:
+    """Per robot method of `run` (records with a shot choice) beside its oracle: the sources of the speed error."""
+    _, cfg, recs = run
+    model = cfg["terrain"]["rolling_friction"]
     need = {r.index: float(np.linalg.norm(r.v0)) for r in recs if r.method == "oracle" and r.v0 is not None}
     rows: dict[str, list[tuple[float, float, float, float]]] = defaultdict(list)
     for r in recs:
@@ -170,16 +178,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("runs/golf-green"))
     args = ap.parse_args(argv)
     try:
-        data = load(args.runs)
+        runs = [read(folder) for folder in args.runs]
     except MjgolfError as exc:
         print(f"green_speed: error: {exc}", file=sys.stderr)
         return 2
+    data = load(runs)
     args.out.mkdir(parents=True, exist_ok=True)
     text = "# Success against the green-speed factor\n\n" + table(data) + "\n"
-    for folder in args.runs:
-        split = split_errors(folder)
+    for run in runs:
+        split = split_errors(run)
         if split:
-            text += "\n" + split_table(folder, split) + "\n"
+            text += "\n" + split_table(run[0], split) + "\n"
     (args.out / "green_speed.md").write_text(text)
     plot(data, args.out / "green_speed.png")
     print(text)
