@@ -124,10 +124,10 @@ def test_swing_model_fits_and_inverts_a_quadratic():
 
 @pytest.mark.slow
 def test_swing_collection_gives_launches_near_the_command(cfg):
-    c, v = swingfit.collect(cfg, n=8, seed=99)
+    c, v, w = swingfit.collect(cfg, n=8, seed=99)
     assert len(c) == 8
     assert np.max(np.linalg.norm(v - c, axis=1)) < 0.1 * np.min(np.linalg.norm(c, axis=1))
-    c2, v2 = swingfit.collect(cfg, n=8, seed=99)
+    c2, v2, w2 = swingfit.collect(cfg, n=8, seed=99)
     np.testing.assert_array_equal(v, v2)  # deterministic
 
 

@@ -52,6 +52,21 @@ def read_runs(folders: list[Path], prog: str) -> list[Run] | None:
         return None
 
 
+def runs_parser(doc: str, runs_help: str, out: str) -> argparse.ArgumentParser:
+    """The command line of a study of run folders: the folders and ``--out`` (default `out`)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, help=runs_help)
+    ap.add_argument("--out", type=Path, default=Path(out))
+    return ap
+
+
+def write_report(out: Path, name: str, text: str) -> None:
+    """Write a study's markdown report `name` into `out` and print it."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / name).write_text(text)
+    print(text)
+
+
 def load(runs: list[Run]) -> dict[str, list[tuple[float, bool]]]:
     """(factor, holed) per method label, over all runs."""
     out: dict[str, list[tuple[float, bool]]] = defaultdict(list)
@@ -183,23 +198,18 @@ def plot(data: dict[str, list[tuple[float, bool]]], path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", type=Path, help="mjgolf.eval run folders")
-    ap.add_argument("--out", type=Path, default=Path("runs/golf-green"))
-    args = ap.parse_args(argv)
+    args = runs_parser(__doc__, "mjgolf.eval run folders", "runs/golf-green").parse_args(argv)
     runs = read_runs(args.runs, "green_speed")
     if runs is None:
         return 2
     data = load(runs)
-    args.out.mkdir(parents=True, exist_ok=True)
     text = "# Success against the green-speed factor\n\n" + table(data) + "\n"
     for run in runs:
         split = split_errors(run)
         if split:
             text += "\n" + split_table(run[0], split) + "\n"
-    (args.out / "green_speed.md").write_text(text)
+    write_report(args.out, "green_speed.md", text)
     plot(data, args.out / "green_speed.png")
-    print(text)
     return 0
 
 

@@ -18,14 +18,12 @@ hole with the first folder given:
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
-from experiments.golf.green_speed import Run, read_runs
+from experiments.golf.green_speed import Run, read_runs, runs_parser, write_report
 from mjgolf.run.stats import wilson_interval
 from mjgolf.trial.record import TrialRecord
 
@@ -94,10 +92,8 @@ def table(runs: list[Run], method: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", type=Path, help="mjgolf.eval run folders; the first is the pairing's base")
+    ap = runs_parser(__doc__, "mjgolf.eval run folders; the first is the pairing's base", "runs/golf-tracker")
     ap.add_argument("--method", default="best+practice", help="the method compared (default: best+practice)")
-    ap.add_argument("--out", type=Path, default=Path("runs/golf-tracker"))
     args = ap.parse_args(argv)
     runs = read_runs(args.runs, "tracker_noise")
     if runs is None:
@@ -105,10 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     if not _mine(runs[0], args.method):
         print(f"tracker_noise: error: {runs[0][0]} has no {args.method!r} records", file=sys.stderr)
         return 2
-    text = "# Practice against the tracker's noise\n\n" + table(runs, args.method) + "\n"
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "tracker_noise.md").write_text(text)
-    print(text)
+    write_report(
+        args.out, "tracker_noise.md", "# Practice against the tracker's noise\n\n" + table(runs, args.method) + "\n"
+    )
     return 0
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -77,6 +78,17 @@ def lidded_scene(cfg: Config, hole_xy: tuple[float, float]) -> Scene:
 def _spin(spin: np.ndarray | None) -> np.ndarray:
     """The free joint's angular velocity for a world-frame `spin`: the ball starts unrotated, so they agree."""
     return np.zeros(3) if spin is None else np.asarray(spin, float).reshape(3)
+
+
+SpinLaw = Callable[[np.ndarray], np.ndarray]  # launch velocity (world m/s) -> its spin (world rad/s)
+
+
+def _spin_law(spin: np.ndarray | SpinLaw | None) -> SpinLaw:
+    """`spin` as a law of the launch: a strike model's prediction for each launch, or one spin for all (none: 0)."""
+    if callable(spin):
+        return lambda v: _spin(spin(v))
+    w = _spin(spin)
+    return lambda v: w
 
 
 def _ball_addresses(model: mujoco.MjModel) -> tuple[int, int]:
@@ -168,7 +180,7 @@ class RollInPlanner:
         return self.estimate(p_ball, p_hole)
 
     def _holed_speeds(
-        self, p_ball: np.ndarray, p_hole: np.ndarray, u: np.ndarray, x: np.ndarray, elevation: float, spin: np.ndarray
+        self, p_ball: np.ndarray, p_hole: np.ndarray, u: np.ndarray, x: np.ndarray, elevation: float, spin: SpinLaw
     ) -> tuple[np.ndarray, int]:
         """Scan the speed about `x` in the scene with the open cup (`SPEED_SCAN`) and take the middle of the
         longest run of speeds that hole, with the run's length; `x` itself and 0 where none does."""
@@ -176,12 +188,13 @@ class RollInPlanner:
         return x, len(run)
 
     def _holed_run(
-        self, p_ball: np.ndarray, p_hole: np.ndarray, u: np.ndarray, x: np.ndarray, elevation: float, spin: np.ndarray
+        self, p_ball: np.ndarray, p_hole: np.ndarray, u: np.ndarray, x: np.ndarray, elevation: float, spin: SpinLaw
     ) -> tuple[np.ndarray, list[int], np.ndarray]:
         """`_holed_speeds` with the run's scan indices and the speeds scanned."""
         scene = _open_scene(self.cfg, (round(float(p_hole[0]), 9), round(float(p_hole[1]), 9)))
         speeds = x[0] * (1.0 + SPEED_SCAN)
-        holed = [simulate_holed(scene, p_ball, self._v0(u, s, x[1], elevation), spin) for s in speeds]
+        vs = [self._v0(u, s, x[1], elevation) for s in speeds]
+        holed = [simulate_holed(scene, p_ball, v, spin(v)) for v in vs]
         runs, run = [], []
         for k, h in enumerate(holed):
             if h:
@@ -223,14 +236,15 @@ class RollInPlanner:
         dist: float,
         drop: float,
         elevation: float,
-        spin: np.ndarray,
+        spin: SpinLaw,
     ) -> tuple[np.ndarray, Stop, int]:
         """Solve (speed, azimuth) at `elevation` in the lidded `scene`: the best launch found, its stop, the shots."""
         past = self.cfg.play.roll_past
         x = np.array([flat_green_speed(self.cfg, dist + past, math.radians(elevation), drop), 0.0])
 
         def residual(x: np.ndarray) -> tuple[np.ndarray, Stop]:
-            stop = simulate_stop(scene, p_ball, self._v0(u, x[0], x[1], elevation), u, spin)
+            v = self._v0(u, x[0], x[1], elevation)
+            stop = simulate_stop(scene, p_ball, v, u, spin(v))
             return np.array([stop.along - past, stop.cross]), stop
 
         r, stop = residual(x)
@@ -251,15 +265,15 @@ class RollInPlanner:
             best = min(best, (float(abs(r[0]) / TOL_ALONG + abs(r[1]) / TOL_CROSS), tuple(x), stop))
         return np.array(best[1]), best[2], sims
 
-    def solve(self, p_ball: np.ndarray, p_hole: np.ndarray, spin: np.ndarray | None = None) -> ShotSolution:
+    def solve(self, p_ball: np.ndarray, p_hole: np.ndarray, spin: np.ndarray | SpinLaw | None = None) -> ShotSolution:
         """Solve at ``play.roll_elevation``, then at each of ``play.roll_retries`` in turn until a speed about
         the solution holes in the open cup (the last elevation's solution if none does). `spin`: the ball's
-        spin at the launch (world rad/s, e.g. the strike model's prediction), which the bounce and the roll feel;
-        none by default."""
+        spin at the launch (world rad/s, e.g. the strike model's prediction), which the bounce and the roll feel, or
+        a law giving it for each launch tried (`SpinLaw`, e.g. a swing model's); none by default."""
         t0 = time.perf_counter()
         cfg = self.cfg
         p_ball, p_hole, scene, u, dist, drop = self._setup(p_ball, p_hole)
-        sims, w = 0, _spin(spin)
+        sims, w = 0, _spin_law(spin)
         for elevation in (cfg.play.roll_elevation, *cfg.play.roll_retries):
             x, stop, n = self._broyden(scene, p_ball, u, dist, drop, elevation, w)
             x, run = self._holed_speeds(p_ball, p_hole, u, x, elevation, w)
@@ -291,13 +305,13 @@ class RollInPlanner:
         elevation: float,
         stop: Stop,
         holed: bool,
-        w: np.ndarray,
+        w: SpinLaw,
         sims: int,
         t0: float,
     ) -> ShotSolution:
         v0 = self._v0(u, x[0], x[1], elevation)
         if holed:  # the stop and the landing of the launch chosen
-            stop = simulate_stop(scene, p_ball, v0, u, w)
+            stop = simulate_stop(scene, p_ball, v0, u, w(v0))
             sims += 1
         vel = stop.landing_vel
         angle = float(math.atan2(math.hypot(vel[0], vel[1]), -vel[2])) if vel[2] < 0 else math.pi / 2
@@ -315,7 +329,11 @@ class RollInPlanner:
         )
 
     def choose(
-        self, p_ball: np.ndarray, p_hole: np.ndarray, speed_scatter: float, spin: np.ndarray | None = None
+        self,
+        p_ball: np.ndarray,
+        p_hole: np.ndarray,
+        speed_scatter: float,
+        spin: np.ndarray | SpinLaw | None = None,
     ) -> tuple[ShotSolution, ShotChoiceInfo]:
         """The shot most likely to hole under a launch-speed scatter (std `speed_scatter`, m/s), among the
         elevations ``play.roll_elevation`` and ``play.roll_retries``.
@@ -327,7 +345,7 @@ class RollInPlanner:
         the earlier elevation)."""
         t0 = time.perf_counter()
         p_ball, p_hole, scene, u, dist, drop = self._setup(p_ball, p_hole)
-        w, sims, sigma = _spin(spin), 0, max(float(speed_scatter), 1e-6)
+        w, sims, sigma = _spin_law(spin), 0, max(float(speed_scatter), 1e-6)
         step = float(SPEED_SCAN[1] - SPEED_SCAN[0])
         found = []
         for elevation in (self.cfg.play.roll_elevation, *self.cfg.play.roll_retries):

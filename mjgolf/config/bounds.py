@@ -13,6 +13,7 @@ from mjgolf.config.params import (
     LIMIT_MODES,
     MISMATCH_LEVELS,
     PRACTICE_LOOPS,
+    ROLLING_LAWS,
     SHOTS,
     TURF_LAWS,
     Config,
@@ -116,6 +117,7 @@ def validate(cfg: Config) -> None:
         ("physics.drag", cfg.physics.drag, DRAG_LAWS),
         ("physics.turf", cfg.physics.turf, TURF_LAWS),
         ("physics.ground", cfg.physics.ground, GROUND_LAWS),
+        ("physics.rolling_law", cfg.physics.rolling_law, ROLLING_LAWS),
     ):
         if value not in laws:
             raise ConfigError(f"{key} must be one of {', '.join(laws)}, got {value!r}")

@@ -100,6 +100,7 @@ class RobotParams:
 DRAG_LAWS = ("stokes", "quadratic")
 TURF_LAWS = ("single", "penner")
 GROUND_LAWS = ("hfield", "analytic")
+ROLLING_LAWS = ("body", "travel")
 
 
 @dataclass(frozen=True)
@@ -124,6 +125,10 @@ class PhysicsParams:
     # MuJoCo's impratio (friction to normal impedance) for the whole scene; a face that must grip the ball within a
     # 6 ms impact needs 10 or more (docs/physics.md)
     impratio: float = 1.0
+    # one of ROLLING_LAWS: the axes the turf's rolling resistance acts about (mjgolf.scene.turf). "body" (the
+    # presets): the ball's body axes, in the air too, which is exact for a ball that does not spin. "travel": the
+    # axes of the ball's travel over the green, only while it touches: the same on every line and for a spinning ball
+    rolling_law: str = "body"
 
 
 PRACTICE_LOOPS = ("broyden", "lsq")
@@ -174,6 +179,7 @@ _KEY_OPTIONAL = (
     ("play", "robust_choice"),
     ("play", "tracker_sigma"),
     ("robot", "velocity_filter_hz"),
+    ("physics", "rolling_law"),
 )
 
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mjgolf.aim.planner import planner_for
-from mjgolf.aim.rollin import RollInPlanner
+from mjgolf.aim.rollin import RollInPlanner, SpinLaw
 from mjgolf.aim.shoot import Shooter, ShotSolution
 from mjgolf.config import override
 from mjgolf.methods.base import TrialContext, vec
@@ -52,10 +52,20 @@ class PracticeOutcome:
 
 
 def plan_shot(
-    planner: Shooter | RollInPlanner, p_ball: np.ndarray, p_hole: np.ndarray, speed_scatter: float
+    planner: Shooter | RollInPlanner,
+    p_ball: np.ndarray,
+    p_hole: np.ndarray,
+    speed_scatter: float,
+    spin: SpinLaw | None = None,
 ) -> tuple[ShotSolution, ShotChoiceInfo | None]:
     """The preset's shot: chosen for its chance under `speed_scatter` where ``play.robust_choice`` asks for it and
-    the planner can (`mjgolf.aim.rollin.RollInPlanner.choose`), else the planner's own solution."""
+    the planner can (`mjgolf.aim.rollin.RollInPlanner.choose`), else the planner's own solution. `spin`: the
+    launch spin the swing gives each launch (`SwingModel.spin_law`; a face with friction), which the roll-in
+    planner flies and bounces."""
+    if spin is not None and isinstance(planner, RollInPlanner):
+        if planner.cfg.play.robust_choice:
+            return planner.choose(p_ball, p_hole, speed_scatter, spin)
+        return planner.solve(p_ball, p_hole, spin), None
     if planner.cfg.play.robust_choice and hasattr(planner, "choose"):
         return planner.choose(p_ball, p_hole, speed_scatter)
     return planner.solve(p_ball, p_hole), None
@@ -103,7 +113,7 @@ def practise(ctx: TrialContext, st: Stroke, sm: SwingModel, command: np.ndarray)
     speeds = np.linalg.norm(launches[ok], axis=1)
     scatter = max(float(np.std(speeds, ddof=1)) if len(speeds) >= 2 else 0.0, sm.rms)
     read = override(cfg, {"terrain.rolling_friction": cfg.terrain.rolling_friction * factor})
-    sol, choice = plan_shot(planner_for(read), ball_start(cfg), ctx.scene.hole_pos, scatter)
+    sol, choice = plan_shot(planner_for(read), ball_start(cfg), ctx.scene.hole_pos, scatter, sm.spin_law(bias))
     new_command = sm.invert(np.asarray(sol.v0, float) - bias)
     info = GreenPracticeInfo(
         swings=tuple(

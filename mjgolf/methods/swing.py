@@ -19,6 +19,7 @@ import time
 import mujoco
 import numpy as np
 
+from mjgolf.aim.rollin import RollInPlanner
 from mjgolf.cache import cache_dir
 from mjgolf.config import Config
 from mjgolf.errors import PreHitInfeasible
@@ -102,10 +103,12 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False) -> Launch:
     cfg = ctx.cfg
     t0 = time.perf_counter()
     choice = None
+    # a face with friction spins the ball, and the roll-in planner flies and bounces that spin
+    spin = swing_model(cfg).spin_law() if corrected and isinstance(ctx.shooter, RollInPlanner) else None
     if practice or not corrected:
-        sol = ctx.shooter.solve(ball_start(cfg), ctx.scene.hole_pos)
+        sol = ctx.shooter.solve(ball_start(cfg), ctx.scene.hole_pos, spin)
     else:  # chosen for the strike's scatter as the swing model knows it (its training residual)
-        sol, choice = plan_shot(ctx.shooter, ball_start(cfg), ctx.scene.hole_pos, swing_model(cfg).rms)
+        sol, choice = plan_shot(ctx.shooter, ball_start(cfg), ctx.scene.hole_pos, swing_model(cfg).rms, spin)
     v0 = np.asarray(sol.v0, float)
     command = swing_model(cfg).invert(v0) if corrected else v0
     ctx.timings["shoot_sysid"] = time.perf_counter() - t0

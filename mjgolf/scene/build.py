@@ -306,6 +306,8 @@ def build_strike_scene(cfg: Config | None = None) -> Scene:
 def compile_model(spec: mujoco.MjSpec, cfg: Config) -> mujoco.MjModel:
     """Compile a scene spec of `cfg`, with what MJCF cannot say per degree of freedom (the turf's rolling
     resistance on the ball's rotational dofs, `mjgolf.scene.turf`)."""
+    if turf.is_penner(cfg):
+        turf.mark_travel_law(spec, cfg)
     model = compile_spec(spec)
     if turf.is_penner(cfg):
         turf.apply_rolling_resistance(model, cfg)

@@ -36,6 +36,7 @@ import numpy as np
 
 from mjgolf.config import Config
 from mjgolf.errors import SimulationError
+from mjgolf.scene import turf
 from mjgolf.scene.terrain import LIP_CELLS, Terrain
 
 __all__ = ["PLANE", "add_plane", "follow", "is_analytic", "register"]
@@ -124,6 +125,7 @@ def follow(model: mujoco.MjModel, data: mujoco.MjData) -> None:
         SimulationError: `model` has the box but no terrain was registered for it (e.g. a copy of a scene's
             model): the ball would fall through the green.
     """
+    turf.roll_contact(model, data)  # the travel law of the rolling resistance, where the config asks for it
     hit = _FOLLOWERS.get(id(model))
     if hit is None or hit[0]() is not model:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PLANE) >= 0:

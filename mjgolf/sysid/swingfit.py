@@ -19,6 +19,10 @@ starting at rest at the swing's start), and all of them are rolled out in one ba
 launch is the ball's velocity at the first step after which it flies freely: its acceleration matches
 :math:`g - \alpha v` from there on (`launch_from_history`).
 
+A face with friction (``physics.face_friction``) also spins the ball: its launch spin (world frame, rad/s) is
+fitted as :math:`\omega = B\,\phi(\tilde c)` on the same swings (`SwingModel.spin`); a frictionless face's
+model has none.
+
 The model is cached as ``swing.json`` in the config's cache folder with the config key and the code
 fingerprint of this module (`swing_model`); a stale or foreign file is refitted.
 """
@@ -47,6 +51,7 @@ __all__ = [
     "command_box",
     "fit",
     "launch_from_history",
+    "launch_index",
     "sample_commands",
     "swing_model",
 ]
@@ -56,6 +61,8 @@ DEFAULT_SEED = 12345  # the fitting set's seed (never an evaluation seed)
 BOX_MARGIN = (0.06, math.radians(1.5), math.radians(2.0))  # speed (fraction), elevation, azimuth (rad)
 AFTER = 0.03  # s simulated after the planned impact
 FREE_TOL = 2.0  # m/s^2: acceleration residual of free flight
+PILOT_N = 24  # swings that aim the box of a face with friction (`collect`), in each of
+AIM_ROUNDS = 2
 FILE = "swing.json"
 
 
@@ -87,6 +94,23 @@ class SwingModel:
     coef: np.ndarray
     rms: float  # m/s, training residual RMS
     n: int
+    spin_coef: np.ndarray | None = None  # B^T, (10, 3); None: the face does not spin the ball
+    spin_rms: float = 0.0  # rad/s, the spin's training residual RMS
+
+    def spin(self, c: np.ndarray) -> np.ndarray:
+        """The launch spin (world rad/s) the swing of command `c` gives; zeros for a face without friction."""
+        c = np.asarray(c, float)
+        if self.spin_coef is None:
+            return np.zeros(c.shape)
+        return (_features((np.atleast_2d(c) - self.center) / self.scale) @ self.spin_coef).reshape(c.shape)
+
+    def spin_law(self, bias: np.ndarray | None = None) -> Callable[[np.ndarray], np.ndarray] | None:
+        """The launch spin as a law of the launch v (a planner's `mjgolf.aim.rollin.SpinLaw`): the spin of the
+        command that gives v, that is inverts v less the launch `bias`; None for a face without friction."""
+        if self.spin_coef is None:
+            return None
+        b = np.zeros(3) if bias is None else np.asarray(bias, float)
+        return lambda v: self.spin(self.invert(np.asarray(v, float) - b))
 
     def predict(self, c: np.ndarray) -> np.ndarray:
         c = np.asarray(c, float)
@@ -106,13 +130,16 @@ class SwingModel:
         return c
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "center": self.center.tolist(),
             "scale": self.scale.tolist(),
             "coef": self.coef.tolist(),
             "rms": self.rms,
             "n": self.n,
         }
+        if self.spin_coef is not None:
+            out["spin_coef"], out["spin_rms"] = self.spin_coef.tolist(), self.spin_rms
+        return out
 
     @classmethod
     def from_json(cls, obj: dict[str, Any]) -> SwingModel:
@@ -122,9 +149,13 @@ class SwingModel:
             np.asarray(obj["coef"], float),
             float(obj["rms"]),
             int(obj["n"]),
+            None if obj.get("spin_coef") is None else np.asarray(obj["spin_coef"], float),
+            float(obj.get("spin_rms", 0.0)),
         )
         if m.center.shape != (3,) or m.scale.shape != (3,) or m.coef.shape != (10, 3):
             raise ValueError("wrong array shapes")
+        if m.spin_coef is not None and m.spin_coef.shape != (10, 3):
+            raise ValueError("wrong spin shape")
         return m
 
 
@@ -149,28 +180,60 @@ def sample_commands(lo: np.ndarray, hi: np.ndarray, n: int, seed: int) -> np.nda
     return _cartesian(np.random.default_rng(seed).uniform(lo, hi, size=(n, 3)))
 
 
-def launch_from_history(v: np.ndarray, dt: float, gravity: float, alpha: float) -> np.ndarray | None:
-    """The ball's launch from its (K, 3) velocity history: the velocity from which every later step is
+def launch_index(v: np.ndarray, dt: float, gravity: float, alpha: float) -> int | None:
+    """The step of the ball's launch in its (K, 3) velocity history: the first from which every later step is
     free flight, :math:`|(v_{k+1} - v_k)/dt - (g - \\alpha v_k)| <` `FREE_TOL`; None if it never flies."""
     g = np.array([0.0, 0.0, -gravity])
     resid = np.linalg.norm((v[1:] - v[:-1]) / dt - (g - alpha * v[:-1]), axis=1)
     bad = np.flatnonzero(resid > FREE_TOL)
     if len(bad) == 0 or bad[-1] + 1 >= len(v) - 2 or np.linalg.norm(v[bad[-1] + 1]) < 0.5:
         return None
-    return v[bad[-1] + 1].copy()
+    return int(bad[-1] + 1)
+
+
+def launch_from_history(v: np.ndarray, dt: float, gravity: float, alpha: float) -> np.ndarray | None:
+    """The ball's launch velocity from its (K, 3) velocity history (`launch_index`); None if it never flies."""
+    k = launch_index(v, dt, gravity, alpha)
+    return None if k is None else v[k].copy()
 
 
 def collect(
     cfg: Config, n: int = DEFAULT_N, seed: int = DEFAULT_SEED, log: Callable[[str], None] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(commands (m, 3), launches (m, 3), launch spins (m, 3), world rad/s) of `n` seeded swings, rolled out
+    batched; swings that had no plan or no clean launch are left out."""
+    st = stroke_for(cfg)
+    lo, hi = command_box(cfg, st)
+    if cfg.physics.face_friction > 0:
+        lo, hi = _aimed_box(st, cfg, lo, hi, seed, log)
+    return _swings(st, cfg, sample_commands(lo, hi, n, seed), log)
+
+
+def _aimed_box(
+    st: Stroke, cfg: Config, lo: np.ndarray, hi: np.ndarray, seed: int, log: Callable[[str], None] | None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(commands (m, 3), launches (m, 3)) of `n` seeded swings, rolled out batched; swings that had no
-    plan or no clean launch are left out."""
+    """The command box moved so that its launches cover the design launches: a face with friction launches the
+    ball below the face's normal (the spin takes part of the impulse along the face), so `PILOT_N` swings from the
+    box measure the mean drop of the launch's elevation below the command's, and the box's elevations rise by it;
+    the drop grows with the elevation, so it is measured again from the raised box (`AIM_ROUNDS` in all)."""
+    shift = np.zeros(3)
+    for k in range(AIM_ROUNDS):
+        c, v, _ = _swings(st, cfg, sample_commands(lo + shift, hi + shift, PILOT_N, seed + 1 + k), log)
+        if len(c) < PILOT_N // 2:
+            raise DatasetError(f"only {len(c)} of {PILOT_N} pilot swings launched the ball; the box cannot be aimed")
+        shift[1] = float(np.mean(_spherical(c)[:, 1] - _spherical(v)[:, 1]))
+        if log:
+            log(f"mjgolf.sysid.swingfit: the face launches {np.degrees(shift[1]):.2f} deg below its command")
+    return lo + shift, hi + shift
+
+
+def _swings(
+    st: Stroke, cfg: Config, commands: np.ndarray, log: Callable[[str], None] | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`collect`'s rollout of the swings of `commands`."""
     from mujoco import rollout  # the rollout extension, only when a set is collected
 
-    st = stroke_for(cfg)
-    m = st.model
-    lo, hi = command_box(cfg, st)
-    commands = sample_commands(lo, hi, n, seed)
+    m, n = st.model, len(commands)
     plans, kept = [], []
     for i, c in enumerate(commands):
         try:
@@ -215,21 +278,34 @@ def collect(
         )
     finally:
         pool.close()
-    dof = int(m.jnt_dofadr[m.joint("ball").id])
-    vel0 = 1 + m.nq + dof  # FULLPHYSICS: time, qpos, qvel, ...
-    out_c, out_v = [], []
+    ball = m.joint("ball")
+    vel0 = 1 + m.nq + int(ball.dofadr[0])  # FULLPHYSICS: time, qpos, qvel, ...
+    quat0 = 1 + int(ball.qposadr[0]) + 3
+    out_c, out_v, out_w = [], [], []
     for j, i in enumerate(kept):
-        v = launch_from_history(states[j, :, vel0 : vel0 + 3], st.dt, cfg.sim.gravity, cfg.sim.drag_alpha)
-        if v is not None:
+        k = launch_index(states[j, :, vel0 : vel0 + 3], st.dt, cfg.sim.gravity, cfg.sim.drag_alpha)
+        if k is not None:
             out_c.append(commands[i])
-            out_v.append(v)
+            out_v.append(states[j, k, vel0 : vel0 + 3].copy())
+            out_w.append(_world_spin(states[j, k, quat0 : quat0 + 4], states[j, k, vel0 + 3 : vel0 + 6]))
     if log:
         log(f"mjgolf.sysid.swingfit: {len(out_v)} clean launches")
-    return np.array(out_c), np.array(out_v)
+    return np.array(out_c), np.array(out_v), np.array(out_w)
 
 
-def fit(commands: np.ndarray, launches: np.ndarray) -> SwingModel:
-    """Least-squares fit of the quadratic correction (see the module docstring)."""
+def _world_spin(quat: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
+    """A free joint's angular velocity (its body frame) in the world frame."""
+    out = np.zeros(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(omega_body, float), np.asarray(quat, float))
+    return out
+
+
+SPIN_NONE = 1e-6  # rad/s: launch spins below this everywhere are a frictionless face's (no spin model)
+
+
+def fit(commands: np.ndarray, launches: np.ndarray, spins: np.ndarray | None = None) -> SwingModel:
+    """Least-squares fit of the quadratic correction, and of the launch spin where the swings spun the ball
+    (see the module docstring)."""
     if len(commands) < 20:
         raise DatasetError(f"the swing set has {len(commands)} clean launches; at least 20 are needed")
     center = commands.mean(axis=0)
@@ -237,7 +313,11 @@ def fit(commands: np.ndarray, launches: np.ndarray) -> SwingModel:
     X = _features((commands - center) / scale)
     coef, *_ = np.linalg.lstsq(X, launches - commands, rcond=None)
     rms = float(np.sqrt(np.mean((X @ coef + commands - launches) ** 2)))
-    return SwingModel(center, scale, coef, rms, len(commands))
+    if spins is None or not np.max(np.abs(spins)) > SPIN_NONE:
+        return SwingModel(center, scale, coef, rms, len(commands))
+    spin_coef, *_ = np.linalg.lstsq(X, spins, rcond=None)
+    spin_rms = float(np.sqrt(np.mean((X @ spin_coef - spins) ** 2)))
+    return SwingModel(center, scale, coef, rms, len(commands), spin_coef, spin_rms)
 
 
 def fingerprint() -> str:
@@ -259,9 +339,10 @@ def swing_model(cfg: Config, log: Callable[[str], None] | None = None) -> SwingM
             pass
     folder.mkdir(parents=True, exist_ok=True)
     with write_lock(folder):
-        c, v = collect(cfg, log=log)
-        model = fit(c, v)
+        c, v, w = collect(cfg, log=log)
+        model = fit(c, v, w)
         write_json(path, {"config_key": cfg.key(), "code_fingerprint": fp, "model": model.to_json()}, indent=1)
     if log:
-        log(f"mjgolf.sysid.swingfit: fitted on {model.n} swings, residual RMS {model.rms:.4f} m/s; wrote {path}")
+        spin = f", spin {model.spin_rms:.2f} rad/s" if model.spin_coef is not None else ""
+        log(f"mjgolf.sysid.swingfit: fitted on {model.n} swings, residual RMS {model.rms:.4f} m/s{spin}; wrote {path}")
     return model

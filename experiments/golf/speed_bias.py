@@ -1,0 +1,180 @@
+"""Would a firmer or a softer strike hole more? Each trial's launch, scaled in speed, replayed in its own world.
+
+`best` cannot read the green, and the green's speed is most of its miss (`experiments.golf.green_speed`). A golfer
+who does not know the green is told "never up, never in": hit a little firmer, since a ball that runs past still
+has a chance and one that stops short has none. This asks how much that is worth here. For each trial of one
+method in a run folder, the ball alone is launched in the trial's world (its green, ball, air and tee offset,
+rebuilt from the record's perturbation) at (1 + b) times a launch, for each bias b:
+
+* ``--launch strike``: the launch the robot actually gave the ball (`SwingInfo.v_launch`). It is replayed from the
+  tee, while the real ball left the face a few millimetres on, so the replay at b = 0 agrees with the trial's own
+  verdict only mostly; the table gives that agreement.
+* ``--launch plan``: the launch the method planned (the record's ``v0``): a perfect strike of the plan.
+
+Results are written line by line to ``replays.jsonl`` in the output folder, so an interrupted study resumes;
+``speed_bias.md`` holds the table (holed per bias, Wilson 95 %).
+
+    python -m experiments.golf.speed_bias runs/golf-curve/level-realistic --method best --launch strike \\
+        --out docs/results/golf-bias
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from tqdm import tqdm
+
+from experiments.golf.green_speed import Run, read_runs
+from mjgolf.config import Config, get_preset, parse_overrides
+from mjgolf.errors import MjgolfError
+from mjgolf.run.stats import wilson_interval
+from mjgolf.scene.build import build_scene
+from mjgolf.trial.judge import judge
+from mjgolf.trial.record import TrialRecord
+from mjgolf.world import perturbation as world
+from mjgolf.world.apply import apply_config, apply_model, club_file, place_ball
+
+BIASES = (-0.03, -0.015, 0.0, 0.015, 0.03, 0.045, 0.06)  # relative launch-speed changes replayed
+LAUNCHES = ("strike", "plan")
+
+
+class StudyFolderError(MjgolfError):
+    """The output folder holds another study's replays."""
+
+
+@dataclass(frozen=True)
+class Replay:
+    """One trial's replays: its verdict, its green-speed factor, and holed per bias."""
+
+    index: int
+    success: bool
+    green_factor: float
+    holed: tuple[bool, ...]
+
+
+def planner_config(run: Run) -> tuple[Config, Config]:
+    """The run's planner config and its nominal world (``--world-set`` applied), rebuilt from its config.json."""
+    folder = run[0]
+    meta = json.loads((folder / "config.json").read_text())["run"]
+    cfg = get_preset(meta.get("preset", "paper"), parse_overrides(list(meta.get("set", []))))
+    return cfg, world.world_config(cfg, list(meta.get("world_set", [])))
+
+
+def launch_of(rec: TrialRecord, launch: str) -> np.ndarray:
+    """The launch of `rec` to replay (`LAUNCHES`), world m/s."""
+    if launch == "plan" or rec.swing is None:
+        return np.asarray(rec.v0, float)
+    return np.asarray(rec.swing.v_launch, float)
+
+
+def replay(world_nominal: Config, rec: TrialRecord, v: np.ndarray) -> tuple[bool, np.ndarray]:
+    """Launch the ball alone at `v` in `rec`'s world, as a trial sets it up; (holed, final position)."""
+    p = rec.perturbation
+    w = apply_config(world_nominal, p)
+    scene = build_scene(w, (float(rec.hole[0]), float(rec.hole[1])))
+    apply_model(scene.model, p, club=club_file(w))
+    data = mujoco.MjData(scene.model)
+    scene.reset(data)
+    data.ctrl[:] = scene.model.key("home").ctrl
+    place_ball(scene.model, data, p)
+    dof = int(scene.model.joint("ball").dofadr[0])
+    data.qvel[dof : dof + 3] = v
+    data.qvel[dof + 3 : dof + 6] = 0.0
+    res = judge(scene.model, data, scene.hole_pos, w)
+    return bool(res.success), np.asarray(res.final_pos, float)
+
+
+def _one(job: tuple[Config, Config, TrialRecord, str, tuple[float, ...]]) -> Replay:
+    cfg, world_nominal, rec, launch, biases = job
+    v = launch_of(rec, launch)
+    holed = tuple(replay(world_nominal, rec, (1.0 + b) * v)[0] for b in biases)
+    factor = rec.perturbation.rolling_friction / world_nominal.terrain.rolling_friction
+    return Replay(rec.index, bool(rec.success), float(factor), holed)
+
+
+def study(
+    run: Run, method: str, launch: str, out: Path, biases: Sequence[float] = BIASES, jobs: int = 1
+) -> list[Replay]:
+    """Replay every trial of `method` in `run` (those already in ``out/replays.jsonl`` are read back)."""
+    cfg, world_nominal = planner_config(run)
+    path, head = out / "replays.jsonl", out / "study.json"
+    what = {"run": str(run[0]), "method": method, "launch": launch, "biases": list(biases)}
+    if path.is_file() and (not head.is_file() or json.loads(head.read_text()) != what):
+        raise StudyFolderError(f"{out} holds replays of another study (see {head}); give a new --out")
+    head.write_text(json.dumps(what, indent=1) + "\n")
+    done = {}
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            d = json.loads(line)
+            done[d["index"]] = Replay(d["index"], d["success"], d["green_factor"], tuple(d["holed"]))
+    recs = [r for r in run[2] if r.method == method and r.perturbation is not None and r.index not in done]
+    todo = [(cfg, world_nominal, r, launch, tuple(biases)) for r in recs]
+    with path.open("a") as f, ProcessPoolExecutor(max(1, jobs)) as pool:
+        for rep in tqdm(pool.map(_one, todo), total=len(todo), desc=f"{method} replays", disable=not todo):
+            f.write(json.dumps(rep.__dict__) + "\n")
+            f.flush()
+            done[rep.index] = rep
+    return [done[k] for k in sorted(done)]
+
+
+def table(reps: list[Replay], biases: Sequence[float]) -> str:
+    """Holed per bias (Wilson 95 %), the trials' own verdict, and the replay's agreement with it at b = 0."""
+    n = len(reps)
+    own = sum(r.success for r in reps)
+    lines = ["| launch speed x | holed [Wilson 95 %] |", "|---|---|"]
+    for j, b in enumerate(biases):
+        k = sum(r.holed[j] for r in reps)
+        lo, hi = wilson_interval(k, n)
+        lines.append(f"| {1 + b:.3f} | {k}/{n} [{100 * lo:.1f}, {100 * hi:.1f}] |")
+    lines.append("")
+    lines.append(f"The trials themselves holed {own}/{n}.")
+    if 0.0 in biases:
+        j = list(biases).index(0.0)
+        agree = sum(r.holed[j] == r.success for r in reps)
+        lines.append(f"The replay at x = 1 agrees with the trial's verdict in {agree}/{n}.")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run", type=Path, help="an mjgolf.eval run folder played in a world apart (--mismatch)")
+    ap.add_argument("--method", default="best")
+    ap.add_argument("--launch", default="strike", help=f"which launch to replay: {', '.join(LAUNCHES)}")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=Path("runs/golf-bias"))
+    args = ap.parse_args(argv)
+    if args.launch not in LAUNCHES:
+        print(f"speed_bias: error: --launch must be one of {', '.join(LAUNCHES)}, got {args.launch!r}", file=sys.stderr)
+        return 2
+    runs = read_runs([args.run], "speed_bias")
+    if runs is None:
+        return 2
+    if not any(r.method == args.method and r.perturbation is not None for r in runs[0][2]):
+        print(f"speed_bias: error: {args.run} has no {args.method!r} trial played in a world apart", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        reps = study(runs[0], args.method, args.launch, args.out, jobs=args.jobs)
+    except StudyFolderError as exc:
+        print(f"speed_bias: error: {exc}", file=sys.stderr)
+        return 2
+    except MjgolfError as exc:
+        print(f"speed_bias: error: {exc}", file=sys.stderr)
+        return 1
+    text = f"# `{args.method}`'s {args.launch} launch, scaled, replayed in its world: `{args.run}`\n\n"
+    text += table(reps, BIASES) + "\n"
+    (args.out / "speed_bias.md").write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
