@@ -21,7 +21,7 @@ import sys
 import numpy as np
 
 from experiments.golf.green_speed import Run, read_runs, runs_parser, write_report
-from experiments.golf.tracker_noise import row
+from experiments.golf.tracker_noise import paired_table
 
 METHODS = ("best", "best+practice")
 
@@ -48,21 +48,25 @@ def extra(run: Run) -> dict[str, float]:
 
 def table(runs: list[Run], method: str) -> str:
     runs = shared(runs, method)
-    lines = [
-        f"`{method}` on the {len(runs[0][2])} holes every folder has, paired with `{runs[0][0].name}`",
-        "",
-        "| face friction | folder | holed [Wilson 95 %] | failures | launch error, median | launch elevation "
-        "| first landing from the tee | misses' stop along the line, median | lost / gained |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for run in runs:
-        d, e = row(run, runs[0], method), extra(run)
-        lines.append(
-            f"| {e['face_friction']:g} | `{run[0].name}` | {d['holed']} | {d['failures']} "
-            f"| {1e3 * d['launch_err_median']:.0f} mm/s | {e['elevation']:.1f} deg | {e['landing']:.2f} m "
-            f"| {e['miss_along']:.2f} m | {d['lost']} / {d['gained']} |"
-        )
-    return "\n".join(lines)
+
+    def cells(run: Run, d: dict[str, object]) -> list[str]:
+        e = extra(run)
+        return [
+            f"{e['face_friction']:g}",
+            f"`{run[0].name}`",
+            str(d["holed"]),
+            str(d["failures"]),
+            f"{1e3 * d['launch_err_median']:.0f} mm/s",
+            f"{e['elevation']:.1f} deg",
+            f"{e['landing']:.2f} m",
+            f"{e['miss_along']:.2f} m",
+            f"{d['lost']} / {d['gained']}",
+        ]
+
+    head = ["face friction", "folder", "holed [Wilson 95 %]", "failures", "launch error, median", "launch elevation"]
+    head += ["first landing from the tee", "misses' stop along the line, median", "lost / gained"]
+    title = f"`{method}` on the {len(runs[0][2])} holes every folder has, paired with `{runs[0][0].name}`"
+    return paired_table(title, head, runs, method, cells)
 
 
 def main(argv: list[str] | None = None) -> int:

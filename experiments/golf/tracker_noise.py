@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import sys
 from collections import Counter
+from collections.abc import Callable
 
 import numpy as np
 
@@ -74,20 +75,28 @@ def row(run: Run, base: Run, method: str) -> dict[str, object]:
 
 
 def table(runs: list[Run], method: str) -> str:
-    lines = [
-        f"`{method}`, paired by hole with `{runs[0][0].name}`",
-        "",
-        "| tracker noise | folder | holed [Wilson 95 %] | failures | green read error, median / 95th pct "
-        "| launch error, median | lost / gained (paired) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for run in runs:
-        d = row(run, runs[0], method)
-        lines.append(
-            f"| {d['sigma_mm']:.1f} mm | `{run[0].name}` | {d['holed']} | {d['failures']} "
-            f"| {100 * d['green_median']:.2f} % / {100 * d['green_p95']:.2f} % "
-            f"| {1e3 * d['launch_err_median']:.0f} mm/s | {d['lost']} / {d['gained']} ({d['paired']}) |"
-        )
+    def cells(run: Run, d: dict[str, object]) -> list[str]:
+        return [
+            f"{d['sigma_mm']:.1f} mm",
+            f"`{run[0].name}`",
+            str(d["holed"]),
+            str(d["failures"]),
+            f"{100 * d['green_median']:.2f} % / {100 * d['green_p95']:.2f} %",
+            f"{1e3 * d['launch_err_median']:.0f} mm/s",
+            f"{d['lost']} / {d['gained']} ({d['paired']})",
+        ]
+
+    head = ["tracker noise", "folder", "holed [Wilson 95 %]", "failures", "green read error, median / 95th pct"]
+    head += ["launch error, median", "lost / gained (paired)"]
+    return paired_table(f"`{method}`, paired by hole with `{runs[0][0].name}`", head, runs, method, cells)
+
+
+def paired_table(
+    title: str, head: list[str], runs: list[Run], method: str, cells: Callable[[Run, dict[str, object]], list[str]]
+) -> str:
+    """A markdown table of one line per run: `cells` of the run and its `row` against the first run."""
+    lines = [title, "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(cells(run, row(run, runs[0], method))) + " |" for run in runs]
     return "\n".join(lines)
 
 
