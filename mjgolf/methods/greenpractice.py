@@ -62,13 +62,10 @@ def plan_shot(
     the planner can (`mjgolf.aim.rollin.RollInPlanner.choose`), else the planner's own solution. `spin`: the
     launch spin the swing gives each launch (`SwingModel.spin_law`; a face with friction), which the roll-in
     planner flies and bounces."""
-    if spin is not None and isinstance(planner, RollInPlanner):
-        if planner.cfg.play.robust_choice:
-            return planner.choose(p_ball, p_hole, speed_scatter, spin)
-        return planner.solve(p_ball, p_hole, spin), None
+    spin = spin if isinstance(planner, RollInPlanner) else None  # only the roll-in planner takes a spin law
     if planner.cfg.play.robust_choice and hasattr(planner, "choose"):
-        return planner.choose(p_ball, p_hole, speed_scatter)
-    return planner.solve(p_ball, p_hole), None
+        return planner.choose(p_ball, p_hole, speed_scatter, spin)
+    return planner.solve(p_ball, p_hole, spin), None
 
 
 def _balls(ctx: TrialContext) -> Iterator[BallPlacement]:

@@ -36,7 +36,7 @@ import numpy as np
 
 from mjgolf.config import Config
 from mjgolf.errors import SimulationError
-from mjgolf.scene import turf
+from mjgolf.scene import registry, turf
 from mjgolf.scene.terrain import LIP_CELLS, Terrain
 
 __all__ = ["PLANE", "add_plane", "follow", "is_analytic", "register"]
@@ -48,8 +48,7 @@ REFRESH = 0.003  # m of ball travel between tangent updates
 PARK_Z = -10.0  # m, where the box waits while the ball is over the hole's pieces
 FD = 1e-4  # m, central-difference step of the surface's gradient
 
-# id(model) -> (a weak reference to the model, its follower): an entry lives as long as its model, so a scene
-# kept in a cache stays registered however many models a long-running worker builds after it
+# id(model) -> (a weak reference to the model, its follower), a `mjgolf.scene.registry`
 _FOLLOWERS: dict[int, tuple[weakref.ref, _Follower | None]] = {}
 
 
@@ -109,13 +108,7 @@ def register(model: mujoco.MjModel, terrain: Terrain, cfg: Config) -> None:
 
 
 def _remember(model: mujoco.MjModel, follower: _Follower | None) -> None:
-    key = id(model)
-
-    def forget(ref: weakref.ref) -> None:  # the model is gone: its id may be reused
-        if _FOLLOWERS.get(key, (None,))[0] is ref:
-            del _FOLLOWERS[key]
-
-    _FOLLOWERS[key] = (weakref.ref(model, forget), follower)
+    registry.remember(_FOLLOWERS, model, follower)
 
 
 def follow(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -126,8 +119,8 @@ def follow(model: mujoco.MjModel, data: mujoco.MjData) -> None:
             model): the ball would fall through the green.
     """
     turf.roll_contact(model, data)  # the travel law of the rolling resistance, where the config asks for it
-    hit = _FOLLOWERS.get(id(model))
-    if hit is None or hit[0]() is not model:
+    hit = registry.lookup(_FOLLOWERS, model)
+    if hit is None:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PLANE) >= 0:
             raise SimulationError("this model's analytic green has no terrain registered (build it with build_scene)")
         _remember(model, None)

@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from mjgolf.config import Config
+from mjgolf.scene import registry
 
 __all__ = [
     "CORE_BIT",
@@ -146,9 +147,7 @@ def roll_contact(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     other): the rolling resistance off while the ball is in the air; while it has a contact, on, with the ball's body
     frame turned (a uniform sphere's orientation is otherwise free) to its travel: x along its horizontal velocity,
     z up. The resistance then acts about the axis it rolls about, whatever its line or its spin."""
-    hit = _TRAVEL.get(id(model))
-    if hit is None or hit[0]() is not model:
-        hit = _remember(model)
+    hit = registry.lookup(_TRAVEL, model) or _remember(model)
     if hit[1] is None:
         return
     body, qa, da, torque = hit[1]
@@ -183,12 +182,4 @@ def _remember(model: mujoco.MjModel) -> tuple[weakref.ref, tuple[int, int, int, 
         ball = model.joint("ball")
         torque = float(model.numeric_data[model.numeric_adr[i]])
         entry = (int(ball.bodyid[0]), int(ball.qposadr[0]), int(ball.dofadr[0]), torque)
-    key = id(model)
-
-    def forget(ref: weakref.ref) -> None:  # the model is gone: its id may be reused
-        if _TRAVEL.get(key, (None,))[0] is ref:
-            del _TRAVEL[key]
-
-    hit = (weakref.ref(model, forget), entry)
-    _TRAVEL[key] = hit
-    return hit
+    return registry.remember(_TRAVEL, model, entry)
