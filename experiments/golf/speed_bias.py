@@ -23,10 +23,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -100,28 +101,50 @@ def _one(job: tuple[Config, Config, TrialRecord, str, tuple[float, ...]]) -> Rep
     return Replay(rec.index, bool(rec.success), float(factor), holed)
 
 
-def study(
-    run: Run, method: str, launch: str, out: Path, biases: Sequence[float] = BIASES, jobs: int = 1
-) -> list[Replay]:
-    """Replay every trial of `method` in `run` (those already in ``out/replays.jsonl`` are read back)."""
-    cfg, world_nominal = planner_config(run)
+def resumable(
+    out: Path,
+    what: dict,
+    fn: Callable[[Any], Any],
+    todo: Sequence[tuple[int, Any]],
+    decode: Callable[[dict], Any],
+    jobs: int,
+    desc: str,
+    key: Callable[[Any], Hashable] = lambda rep: rep.index,
+) -> dict[Hashable, Any]:
+    """Run `fn` on each job of `todo` ((its key, job)) not yet in ``out/replays.jsonl``, `jobs` at a time,
+    appending each result (a dataclass) as a line; every result by its `key` (default: its ``index``), those read
+    back (`decode`) included. ``out/study.json`` holds `what`, so that another study's folder is refused."""
     path, head = out / "replays.jsonl", out / "study.json"
-    what = {"run": str(run[0]), "method": method, "launch": launch, "biases": list(biases)}
     if path.is_file() and (not head.is_file() or json.loads(head.read_text()) != what):
         raise StudyFolderError(f"{out} holds replays of another study (see {head}); give a new --out")
     head.write_text(json.dumps(what, indent=1) + "\n")
     done = {}
     if path.is_file():
         for line in path.read_text().splitlines():
-            d = json.loads(line)
-            done[d["index"]] = Replay(d["index"], d["success"], d["green_factor"], tuple(d["holed"]))
-    recs = [r for r in run[2] if r.method == method and r.perturbation is not None and r.index not in done]
-    todo = [(cfg, world_nominal, r, launch, tuple(biases)) for r in recs]
+            rep = decode(json.loads(line))
+            done[key(rep)] = rep
+    left = [job for i, job in todo if i not in done]
     with path.open("a") as f, ProcessPoolExecutor(max(1, jobs)) as pool:
-        for rep in tqdm(pool.map(_one, todo), total=len(todo), desc=f"{method} replays", disable=not todo):
+        for rep in tqdm(pool.map(fn, left), total=len(left), desc=desc, disable=not left):
             f.write(json.dumps(rep.__dict__) + "\n")
             f.flush()
-            done[rep.index] = rep
+            done[key(rep)] = rep
+    return done
+
+
+def study(
+    run: Run, method: str, launch: str, out: Path, biases: Sequence[float] = BIASES, jobs: int = 1
+) -> list[Replay]:
+    """Replay every trial of `method` in `run` (those already in ``out/replays.jsonl`` are read back)."""
+    cfg, world_nominal = planner_config(run)
+    what = {"run": str(run[0]), "method": method, "launch": launch, "biases": list(biases)}
+    recs = [r for r in run[2] if r.method == method and r.perturbation is not None]
+    todo = [(r.index, (cfg, world_nominal, r, launch, tuple(biases))) for r in recs]
+
+    def decode(d: dict) -> Replay:
+        return Replay(d["index"], d["success"], d["green_factor"], tuple(d["holed"]))
+
+    done = resumable(out, what, _one, todo, decode, jobs, f"{method} replays")
     return [done[k] for k in sorted(done)]
 
 
@@ -143,6 +166,27 @@ def table(reps: list[Replay], biases: Sequence[float]) -> str:
     return "\n".join(lines)
 
 
+def run_study(prog: str, folder: Path, method: str, out: Path, call: Callable[[Run], list[Any]]) -> list[Any] | int:
+    """A replay study's front end: read the run at `folder`, check it has `method` trials played in a world apart,
+    and `call` the study on it; its rows, or the exit status after one line on stderr (2: the input, 1: the
+    environment)."""
+    runs = read_runs([folder], prog)
+    if runs is None:
+        return 2
+    if not any(r.method == method and r.perturbation is not None for r in runs[0][2]):
+        print(f"{prog}: error: {folder} has no {method!r} trial played in a world apart", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        return call(runs[0])
+    except StudyFolderError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except MjgolfError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 1
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run", type=Path, help="an mjgolf.eval run folder played in a world apart (--mismatch)")
@@ -154,21 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.launch not in LAUNCHES:
         print(f"speed_bias: error: --launch must be one of {', '.join(LAUNCHES)}, got {args.launch!r}", file=sys.stderr)
         return 2
-    runs = read_runs([args.run], "speed_bias")
-    if runs is None:
-        return 2
-    if not any(r.method == args.method and r.perturbation is not None for r in runs[0][2]):
-        print(f"speed_bias: error: {args.run} has no {args.method!r} trial played in a world apart", file=sys.stderr)
-        return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    try:
-        reps = study(runs[0], args.method, args.launch, args.out, jobs=args.jobs)
-    except StudyFolderError as exc:
-        print(f"speed_bias: error: {exc}", file=sys.stderr)
-        return 2
-    except MjgolfError as exc:
-        print(f"speed_bias: error: {exc}", file=sys.stderr)
-        return 1
+
+    def call(run: Run) -> list[Replay]:
+        return study(run, args.method, args.launch, args.out, jobs=args.jobs)
+
+    reps = run_study("speed_bias", args.run, args.method, args.out, call)
+    if isinstance(reps, int):
+        return reps
     text = f"# `{args.method}`'s {args.launch} launch, scaled, replayed in its world: `{args.run}`\n\n"
     text += table(reps, BIASES) + "\n"
     (args.out / "speed_bias.md").write_text(text)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from mjgolf.aim.choice import CHANCE_ENOUGH, Candidate, admitted, pick
 from mjgolf.aim.shoot import ShotSolution
 from mjgolf.config import Config
 from mjgolf.scene import ground as green
@@ -36,7 +37,7 @@ from mjgolf.scene.probes import launch_ball
 from mjgolf.trial.golfrecord import ShotCandidateInfo, ShotChoiceInfo
 from mjgolf.trial.judge import ground_mask
 
-__all__ = ["RollInPlanner", "Stop", "flat_green_speed", "lidded_scene", "simulate_stop"]
+__all__ = ["DriveLaw", "RollInPlanner", "Stop", "flat_green_speed", "lidded_scene", "simulate_stop"]
 
 T_MAX = 15.0  # s of simulated shot
 REST_SPEED = 0.01  # m/s
@@ -44,7 +45,6 @@ MAX_ITERS = 10
 TOL_ALONG = 0.04  # m, on the stopping point past the hole
 TOL_CROSS = 0.004  # m, on the line through the cup's centre
 SPEED_SCAN = np.linspace(-0.06, 0.06, 13)  # relative speeds scanned about the solution in the open cup
-CHANCE_ENOUGH = 0.95  # `RollInPlanner.choose` takes the first candidate at least this likely to hole
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,8 @@ def _spin(spin: np.ndarray | None) -> np.ndarray:
 
 
 SpinLaw = Callable[[np.ndarray], np.ndarray]  # launch velocity (world m/s) -> its spin (world rad/s)
+# launch velocity (world m/s) -> the planned peak of its stroke over the drives (`mjgolf.robot.plancheck.drive_law`)
+DriveLaw = Callable[[np.ndarray], float]
 
 
 def _spin_law(spin: np.ndarray | SpinLaw | None) -> SpinLaw:
@@ -334,20 +336,23 @@ class RollInPlanner:
         p_hole: np.ndarray,
         speed_scatter: float,
         spin: np.ndarray | SpinLaw | None = None,
+        drives: DriveLaw | None = None,
     ) -> tuple[ShotSolution, ShotChoiceInfo]:
         """The shot most likely to hole under a launch-speed scatter (std `speed_scatter`, m/s), among the
         elevations ``play.roll_elevation`` and ``play.roll_retries``.
 
         Each candidate is solved as in `solve` and its catch is the run of scanned speeds (`SPEED_SCAN`) that hole
         in the open cup, widened by half a scan step at each end. Its chance is that of a normal launch speed
-        about the run's middle falling inside it. The candidates are tried in order and the first whose chance is at
-        least `CHANCE_ENOUGH` is taken (the rest are not solved); where none is, the largest chance wins (a tie,
-        the earlier elevation)."""
+        about the run's middle falling inside it. `drives` (`DriveLaw`) gives the planned peak of the stroke of a
+        launch over the drives; a candidate whose peak is above ``play.drive_margin`` is refused. The candidates are
+        tried in order and the first one not refused whose chance is at least `CHANCE_ENOUGH` is taken (the rest
+        are not solved); where none is, the largest chance not refused wins (a tie, the earlier elevation), and
+        where every candidate is refused, the one whose stroke demands least."""
         t0 = time.perf_counter()
         p_ball, p_hole, scene, u, dist, drop = self._setup(p_ball, p_hole)
         w, sims, sigma = _spin_law(spin), 0, max(float(speed_scatter), 1e-6)
         step = float(SPEED_SCAN[1] - SPEED_SCAN[0])
-        found = []
+        found: list[Candidate] = []
         for elevation in (self.cfg.play.roll_elevation, *self.cfg.play.roll_retries):
             x, stop, n = self._broyden(scene, p_ball, u, dist, drop, elevation, w)
             x, run, speeds = self._holed_run(p_ball, p_hole, u, x, elevation, w)
@@ -358,25 +363,22 @@ class RollInPlanner:
                 hi = float(speeds[run[-1]] + 0.5 * step * x[0])
                 z = sigma * math.sqrt(2.0)
                 p = 0.5 * (math.erf((hi - x[0]) / z) - math.erf((lo - x[0]) / z))
-            found.append((elevation, x, stop, bool(run), lo, hi, p))
-            if p >= CHANCE_ENOUGH:
+            ratio = None if drives is None else float(drives(self._v0(u, x[0], x[1], elevation)))
+            found.append(Candidate(elevation, x, stop, bool(run), lo, hi, p, ratio))
+            if p >= CHANCE_ENOUGH and admitted(found[-1], self.cfg.play.drive_margin):
                 break
-        k = max(range(len(found)), key=lambda i: (found[i][6], -i))
-        elevation, x, stop, holed, *_ = found[k]
-        sol = self._solution(scene, p_ball, u, x, elevation, stop, holed, w, sims, t0)
+        k, reason = pick(found, sigma, self.cfg.play.drive_margin)
+        c = found[k]
+        sol = self._solution(scene, p_ball, u, c.x, c.elevation, c.stop, c.holed, w, sims, t0)
         cands = tuple(
             ShotCandidateInfo(
-                elevation=float(e), v0=tuple(self._v0(u, xx[0], xx[1], e).tolist()), catch_lo=lo, catch_hi=hi, p_hole=p
+                elevation=float(f.elevation),
+                v0=tuple(self._v0(u, f.x[0], f.x[1], f.elevation).tolist()),
+                catch_lo=f.lo,
+                catch_hi=f.hi,
+                p_hole=f.p,
+                drive_ratio=f.drive_ratio,
             )
-            for e, xx, _, _, lo, hi, p in found
-        )
-        width = found[k][5] - found[k][4]
-        chance = found[k][6]
-        why = "the first with a chance of at least" if chance >= CHANCE_ENOUGH else "the best chance; none reached"
-        reason = (
-            f"{elevation:g} deg, {why} {CHANCE_ENOUGH:g}: its catch is {width:.3f} m/s of launch speed against a "
-            f"scatter of {sigma:.3f} m/s (chance {chance:.2f})"
-            if chance > 0
-            else "no candidate holes in the planner's model; the first elevation's solution"
+            for f in found
         )
         return sol, ShotChoiceInfo(chosen=k, candidates=cands, speed_scatter=sigma, reason=reason)

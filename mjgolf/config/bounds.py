@@ -89,6 +89,7 @@ BOUNDS: dict[str, Bound] = {
     "physics.impratio": Bound(1.0, 100.0),
     "play.practice_frames": Bound(4, 2400),
     "play.tracker_sigma": Bound(0.0, 0.05, "m"),
+    "play.drive_margin": Bound(0.0, 2.0),
     "robot.velocity_filter_hz": Bound(0.0, 1000.0, "Hz"),
 }
 SPEED_LIMIT = 100.0  # m/s, largest |shoot.v_min| and |shoot.v_max| component

@@ -169,6 +169,9 @@ class PlayParams:
     # the whole-arm stroke's shot is chosen among the roll-in's elevations for its chance under the strike's scatter
     # (mjgolf.aim.rollin.RollInPlanner.choose) instead of the first that holes
     robust_choice: bool = False
+    # the largest planned peak over the drives (mjgolf.robot.plancheck) a chosen shot's stroke may have: a candidate
+    # whose stroke plans above it is refused (RollInPlanner.choose); 0 leaves the drives unchecked
+    drive_margin: float = 0.0
 
 
 # fields added after configs with caches existed: they leave the key while they have their defaults
@@ -180,6 +183,7 @@ _KEY_OPTIONAL = (
     ("play", "tracker_sigma"),
     ("robot", "velocity_filter_hz"),
     ("physics", "rolling_law"),
+    ("play", "drive_margin"),
 )
 
 

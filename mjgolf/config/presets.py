@@ -91,6 +91,9 @@ def _golf() -> Config:
             oracle_world=True,
             # the chip's elevation is chosen for its chance under the strike's measured scatter
             robust_choice=True,
+            # among the candidates whose stroke plans within 0.95 of the drives (mjgolf.robot.plancheck): the plan
+            # reads the applied torque 0.04 below the played one in the median, 0.14 at most (docs/golf.md)
+            drive_margin=0.95,
         ),
     )
 

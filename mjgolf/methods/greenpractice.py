@@ -24,11 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from mjgolf.aim.planner import planner_for
-from mjgolf.aim.rollin import RollInPlanner, SpinLaw
+from mjgolf.aim.rollin import DriveLaw, RollInPlanner, SpinLaw
 from mjgolf.aim.shoot import Shooter, ShotSolution
 from mjgolf.config import override
 from mjgolf.methods.base import TrialContext, vec
 from mjgolf.practice.green import GreenReading, GreenRig
+from mjgolf.robot.plancheck import drive_law
 from mjgolf.robot.stroke import Stroke
 from mjgolf.scene.build import ball_start
 from mjgolf.sysid.swingfit import SwingModel
@@ -57,14 +58,16 @@ def plan_shot(
     p_hole: np.ndarray,
     speed_scatter: float,
     spin: SpinLaw | None = None,
+    drives: DriveLaw | None = None,
 ) -> tuple[ShotSolution, ShotChoiceInfo | None]:
     """The preset's shot: chosen for its chance under `speed_scatter` where ``play.robust_choice`` asks for it and
     the planner can (`mjgolf.aim.rollin.RollInPlanner.choose`), else the planner's own solution. `spin`: the
     launch spin the swing gives each launch (`SwingModel.spin_law`; a face with friction), which the roll-in
-    planner flies and bounces."""
+    planner flies and bounces. `drives`: each launch's planned peak over the drives (`mjgolf.robot.plancheck`),
+    against which the choice refuses a candidate."""
     spin = spin if isinstance(planner, RollInPlanner) else None  # only the roll-in planner takes a spin law
     if planner.cfg.play.robust_choice and hasattr(planner, "choose"):
-        return planner.choose(p_ball, p_hole, speed_scatter, spin)
+        return planner.choose(p_ball, p_hole, speed_scatter, spin, drives)
     return planner.solve(p_ball, p_hole, spin), None
 
 
@@ -110,7 +113,9 @@ def practise(ctx: TrialContext, st: Stroke, sm: SwingModel, command: np.ndarray)
     speeds = np.linalg.norm(launches[ok], axis=1)
     scatter = max(float(np.std(speeds, ddof=1)) if len(speeds) >= 2 else 0.0, sm.rms)
     read = override(cfg, {"terrain.rolling_friction": cfg.terrain.rolling_friction * factor})
-    sol, choice = plan_shot(planner_for(read), ball_start(cfg), ctx.scene.hole_pos, scatter, sm.spin_law(bias))
+    drives = drive_law(st, lambda v: sm.invert(v - bias), ctx.data.qpos[st.limits.qpos_adr].copy())
+    hole = ctx.scene.hole_pos
+    sol, choice = plan_shot(planner_for(read), ball_start(cfg), hole, scatter, sm.spin_law(bias), drives)
     new_command = sm.invert(np.asarray(sol.v0, float) - bias)
     info = GreenPracticeInfo(
         swings=tuple(

@@ -27,6 +27,7 @@ from mjgolf.methods.base import Launch, Method, TrialContext, vec
 from mjgolf.methods.greenpractice import plan_shot, practise
 from mjgolf.robot.limits import LimitMonitor, touching
 from mjgolf.robot.modes import robot_mode
+from mjgolf.robot.plancheck import drive_law
 from mjgolf.robot.stroke import StrokePlan, stroke_for
 from mjgolf.scene.build import ball_start
 from mjgolf.sysid.swingfit import FILE as SWING_FILE
@@ -105,14 +106,17 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False) -> Launch:
     choice = None
     # a face with friction spins the ball, and the roll-in planner flies and bounces that spin
     spin = swing_model(cfg).spin_law() if corrected and isinstance(ctx.shooter, RollInPlanner) else None
+    st = stroke_for(cfg)
+    q_home = ctx.data.qpos[st.limits.qpos_adr].copy()
     if practice or not corrected:
         sol = ctx.shooter.solve(ball_start(cfg), ctx.scene.hole_pos, spin)
     else:  # chosen for the strike's scatter as the swing model knows it (its training residual)
-        sol, choice = plan_shot(ctx.shooter, ball_start(cfg), ctx.scene.hole_pos, swing_model(cfg).rms, spin)
+        sm = swing_model(cfg)
+        drives = drive_law(st, sm.invert, q_home)
+        sol, choice = plan_shot(ctx.shooter, ball_start(cfg), ctx.scene.hole_pos, sm.rms, spin, drives)
     v0 = np.asarray(sol.v0, float)
     command = swing_model(cfg).invert(v0) if corrected else v0
     ctx.timings["shoot_sysid"] = time.perf_counter() - t0
-    st = stroke_for(cfg)
     outcome = None
     if practice:
         t_p = time.perf_counter()
@@ -121,7 +125,6 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False) -> Launch:
         v0 = np.asarray(sol.v0, float)
         ctx.timings["practice"] = time.perf_counter() - t_p
     t1 = time.perf_counter()
-    q_home = ctx.data.qpos[st.limits.qpos_adr].copy()
     plan = st.plan(command, q_start=q_home)
     ctx.timings["stroke_plan"] = time.perf_counter() - t1
     t2 = time.perf_counter()

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 __all__ = ["GreenPracticeInfo", "GreenSwingInfo", "ShotCandidateInfo", "ShotChoiceInfo"]
 
@@ -42,6 +42,8 @@ class ShotCandidateInfo:
     catch_lo: float  # m/s, the launch speeds about v0's that hole in the planner's model: [lo, hi]
     catch_hi: float
     p_hole: float  # the chance that the strike's scatter keeps the launch speed inside the catch
+    # the planned peak of its stroke over the drives (`mjgolf.robot.plancheck`), where they were checked
+    drive_ratio: float | None = field(default=None, metadata={"omit_none": True})
 
 
 @dataclass(frozen=True)
