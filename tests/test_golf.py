@@ -12,6 +12,7 @@ import pytest
 
 from mjgolf.config import get_preset
 from mjgolf.methods import get_method
+from mjgolf.methods import swing as swing_method
 from mjgolf.practice import green
 from mjgolf.practice.tracking import TRACK_RATE, TrackFrames
 from mjgolf.robot import limits as L
@@ -20,6 +21,7 @@ from mjgolf.robot.impact import level_head
 from mjgolf.robot.swing import check_plan
 from mjgolf.scene.build import ball_start, build_scene, build_strike_scene
 from mjgolf.scene.flight import ball_state_at
+from mjgolf.sysid.swingfit import swing_model
 from mjgolf.trial import play as trial
 from mjgolf.trial.record import FailureClass, Outcome
 
@@ -162,6 +164,10 @@ def test_golf_trial_holes_within_limits(cfg):
 
 @pytest.mark.slow
 def test_planted_over_speed_swing_is_classified_not_clipped(cfg, monkeypatch):
+    """The monitor's test: the planner's own check of the drives (tests/test_plancheck.py) is taken out, else it
+    refuses the planted stroke and plays the least demanding one; the swing model is fitted on the true strokes."""
+    swing_model(cfg)
+    monkeypatch.setattr(swing_method, "drive_law", lambda *args: None)
     original = stroke.Stroke.plan
 
     def fast(self, command, q_start=None):
