@@ -20,12 +20,10 @@ to ``replays.jsonl`` as they come, so an interrupted study resumes.
 
 from __future__ import annotations
 
-import functools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from experiments.golf.green_speed import Run, read_runs, runs_parser, write_report
@@ -34,7 +32,6 @@ from mjgolf.config import Config
 from mjgolf.errors import MjgolfError
 from mjgolf.robot.plancheck import planned_peak
 from mjgolf.robot.stroke import stroke_for
-from mjgolf.scene.build import build_scene
 from mjgolf.trial.record import TrialRecord
 
 MARGINS = (0.85, 0.95, 1.00)  # the margins whose refusals the report counts
@@ -50,20 +47,11 @@ class Peaks:
     played: tuple[float, float, float]
 
 
-@functools.lru_cache(maxsize=2)
-def _home(cfg: Config) -> np.ndarray:
-    """The robot coordinates at ``home``, where a trial's stroke starts."""
-    st = stroke_for(cfg)
-    scene = build_scene(cfg, (float(cfg.court.center[0]), float(cfg.court.center[1])))
-    data = mujoco.MjData(scene.model)
-    scene.reset(data)
-    return data.qpos[st.limits.qpos_adr].copy()
-
-
 def _one(job: tuple[Config, TrialRecord]) -> Peaks:
     cfg, rec = job
     st, s = stroke_for(cfg), rec.swing
-    pk = planned_peak(st, st.plan(np.asarray(s.command, float), q_start=_home(cfg)))
+    q_home = st.model.key("home").qpos[st.limits.qpos_adr]  # where a trial's stroke starts
+    pk = planned_peak(st, st.plan(np.asarray(s.command, float), q_start=q_home))
     played = (s.peak_joint_speed_ratio, s.peak_applied_torque_ratio or 0.0, s.peak_base_accel_ratio or 0.0)
     return Peaks(f"{rec.method}/{rec.index}", bool(rec.success), (pk.speed, pk.applied, pk.base_accel), played)
 
