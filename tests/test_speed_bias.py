@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -52,6 +53,18 @@ def test_the_table_counts_each_bias_and_the_agreement():
     assert [r.split(" | ")[1].split(" ")[0] for r in rows] == ["1/3", "2/3", "2/3"]
     assert "holed 1/3" in text
     assert "agrees with the trial's verdict in 2/3" in text  # 0 holed and 1 missed both times; 2 differs
+
+
+def test_the_strikes_speed_and_direction_are_replayed_apart():
+    plan, strike = np.array([4.0, 0.0, 3.0]), np.array([3.9, 0.1, 3.1])
+    rec = SimpleNamespace(v0=tuple(plan), swing=SimpleNamespace(v_launch=tuple(strike)))
+    speed, direction = sb.launch_of(rec, "strike-speed"), sb.launch_of(rec, "strike-direction")
+    assert np.linalg.norm(speed) == pytest.approx(np.linalg.norm(strike))
+    np.testing.assert_allclose(speed / np.linalg.norm(speed), plan / np.linalg.norm(plan))
+    assert np.linalg.norm(direction) == pytest.approx(np.linalg.norm(plan))
+    np.testing.assert_allclose(direction / np.linalg.norm(direction), strike / np.linalg.norm(strike))
+    np.testing.assert_array_equal(sb.launch_of(rec, "strike"), strike)
+    np.testing.assert_array_equal(sb.launch_of(rec, "plan"), plan)
 
 
 def test_a_folder_that_is_no_run_is_one_line_and_exit_2(tmp_path, capsys):

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments.golf.green_speed import Run
-from experiments.golf.speed_bias import StudyFolderError, planner_config, replay, resumable, run_study
+from experiments.golf.speed_bias import StudyFolderError, floats_within, planner_config, replay, report, resumable
 from mjgolf.aim.planner import planner_for
 from mjgolf.config import Config
 from mjgolf.run.stats import wilson_interval
@@ -119,14 +119,6 @@ def table(rows: list[Ceiling], elevations: Sequence[float]) -> str:
     return "\n".join(lines)
 
 
-def _elevations(text: str) -> tuple[float, ...] | None:
-    try:
-        els = tuple(float(e) for e in text.split(","))
-    except ValueError:
-        return None
-    return els if els and all(0.0 < e < 90.0 for e in els) else None
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run", type=Path, help="an mjgolf.eval run folder of the golf game played in a world apart")
@@ -135,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("runs/golf-ceiling"))
     args = ap.parse_args(argv)
-    els = _elevations(args.elevations)
+    els = floats_within(args.elevations, 0.0, 90.0)
     if els is None:
         print(f"shot_ceiling: error: --elevations must be degrees in (0, 90), got {args.elevations!r}", file=sys.stderr)
         return 2
@@ -143,14 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     def call(run: Run) -> list[Ceiling]:
         return study(run, args.method, args.out, els, args.jobs)
 
-    rows = run_study("shot_ceiling", args.run, args.method, args.out, call)
-    if isinstance(rows, int):
-        return rows
-    text = f"# A perfect strike of a green-blind plan, by elevation: `{args.run}` ({args.method}'s holes)\n\n"
-    text += table(rows, els) + "\n"
-    (args.out / "shot_ceiling.md").write_text(text)
-    print(text)
-    return 0
+    title = f"A perfect strike of a green-blind plan, by elevation: `{args.run}` ({args.method}'s holes)"
+    return report("shot_ceiling", args.run, args.method, args.out, call, title, lambda rows: table(rows, els))
 
 
 if __name__ == "__main__":

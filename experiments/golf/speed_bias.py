@@ -10,6 +10,8 @@ rebuilt from the record's perturbation) at (1 + b) times a launch, for each bias
   tee, while the real ball left the face a few millimetres on, so the replay at b = 0 agrees with the trial's own
   verdict only mostly; the table gives that agreement.
 * ``--launch plan``: the launch the method planned (the record's ``v0``): a perfect strike of the plan.
+* ``--launch strike-speed`` and ``strike-direction``: the plan with one part of the strike's error, its speed along
+  the plan's direction or its direction at the plan's speed, which says which part misses.
 
 Results are written line by line to ``replays.jsonl`` in the output folder, so an interrupted study resumes;
 ``speed_bias.md`` holds the table (holed per bias, Wilson 95 %).
@@ -44,7 +46,7 @@ from mjgolf.world import perturbation as world
 from mjgolf.world.apply import apply_config, apply_model, club_file, place_ball
 
 BIASES = (-0.03, -0.015, 0.0, 0.015, 0.03, 0.045, 0.06)  # relative launch-speed changes replayed
-LAUNCHES = ("strike", "plan")
+LAUNCHES = ("strike", "plan", "strike-speed", "strike-direction")
 
 
 class StudyFolderError(MjgolfError):
@@ -70,10 +72,17 @@ def planner_config(run: Run) -> tuple[Config, Config]:
 
 
 def launch_of(rec: TrialRecord, launch: str) -> np.ndarray:
-    """The launch of `rec` to replay (`LAUNCHES`), world m/s."""
+    """The launch of `rec` to replay (`LAUNCHES`), world m/s: the strike's, the plan's, or the plan with one part of
+    the strike's error: its speed along the plan's direction, or its direction at the plan's speed."""
+    plan = np.asarray(rec.v0, float)
     if launch == "plan" or rec.swing is None:
-        return np.asarray(rec.v0, float)
-    return np.asarray(rec.swing.v_launch, float)
+        return plan
+    strike = np.asarray(rec.swing.v_launch, float)
+    if launch == "strike-speed":
+        return plan * (np.linalg.norm(strike) / np.linalg.norm(plan))
+    if launch == "strike-direction":
+        return strike * (np.linalg.norm(plan) / np.linalg.norm(strike))
+    return strike
 
 
 def replay(world_nominal: Config, rec: TrialRecord, v: np.ndarray) -> tuple[bool, np.ndarray]:
@@ -187,29 +196,51 @@ def run_study(prog: str, folder: Path, method: str, out: Path, call: Callable[[R
         return 1
 
 
+def floats_within(text: str, lo: float, hi: float) -> tuple[float, ...] | None:
+    """The comma-separated numbers of `text`, each in (lo, hi); None if any is not (the caller names the option)."""
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        return None
+    return values if values and all(lo < x < hi for x in values) else None
+
+
+def report(
+    prog: str, folder: Path, method: str, out: Path, call: Callable[[Run], list[Any]], title: str, render: Callable
+) -> int:
+    """`run_study`, then ``out/<prog>.md``: `title`, a blank line and `render` of the rows (also printed); the exit
+    status."""
+    rows = run_study(prog, folder, method, out, call)
+    if isinstance(rows, int):
+        return rows
+    text = f"# {title}\n\n{render(rows)}\n"
+    (out / f"{prog}.md").write_text(text)
+    print(text)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run", type=Path, help="an mjgolf.eval run folder played in a world apart (--mismatch)")
     ap.add_argument("--method", default="best")
     ap.add_argument("--launch", default="strike", help=f"which launch to replay: {', '.join(LAUNCHES)}")
+    ap.add_argument("--biases", default=",".join(f"{b:g}" for b in BIASES), help="relative speed changes")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("runs/golf-bias"))
     args = ap.parse_args(argv)
     if args.launch not in LAUNCHES:
         print(f"speed_bias: error: --launch must be one of {', '.join(LAUNCHES)}, got {args.launch!r}", file=sys.stderr)
         return 2
+    biases = floats_within(args.biases, -0.5, 0.5)
+    if biases is None:
+        print(f"speed_bias: error: --biases must be fractions in (-0.5, 0.5), got {args.biases!r}", file=sys.stderr)
+        return 2
 
     def call(run: Run) -> list[Replay]:
-        return study(run, args.method, args.launch, args.out, jobs=args.jobs)
+        return study(run, args.method, args.launch, args.out, biases, args.jobs)
 
-    reps = run_study("speed_bias", args.run, args.method, args.out, call)
-    if isinstance(reps, int):
-        return reps
-    text = f"# `{args.method}`'s {args.launch} launch, scaled, replayed in its world: `{args.run}`\n\n"
-    text += table(reps, BIASES) + "\n"
-    (args.out / "speed_bias.md").write_text(text)
-    print(text)
-    return 0
+    title = f"`{args.method}`'s {args.launch} launch, scaled, replayed in its world: `{args.run}`"
+    return report("speed_bias", args.run, args.method, args.out, call, title, lambda reps: table(reps, biases))
 
 
 if __name__ == "__main__":

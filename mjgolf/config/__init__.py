@@ -18,6 +18,7 @@ outside them with a `ConfigError` naming the field, its value and the range.
 from mjgolf.config.bounds import BOUNDS, MAX_HFIELD_CELLS, SEED_RANGE, SPEED_LIMIT, Bound, hfield_shape, validate
 from mjgolf.config.params import (
     DRAG_LAWS,
+    GREEN_METERS,
     GROUND_LAWS,
     LIMIT_MODES,
     MISMATCH_LEVELS,
@@ -46,6 +47,7 @@ __all__ = [
     "LIMIT_MODES",
     "MISMATCH_LEVELS",
     "MAX_HFIELD_CELLS",
+    "GREEN_METERS",
     "PRACTICE_LOOPS",
     "SEED_RANGE",
     "SHOTS",

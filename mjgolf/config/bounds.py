@@ -9,6 +9,7 @@ from typing import Any
 
 from mjgolf.config.params import (
     DRAG_LAWS,
+    GREEN_METERS,
     GROUND_LAWS,
     LIMIT_MODES,
     MISMATCH_LEVELS,
@@ -126,6 +127,8 @@ def validate(cfg: Config) -> None:
         raise ConfigError(f"play.mismatch must be one of {', '.join(MISMATCH_LEVELS)}, got {cfg.play.mismatch!r}")
     if cfg.play.shot not in SHOTS:
         raise ConfigError(f"play.shot must be one of {', '.join(SHOTS)}, got {cfg.play.shot!r}")
+    if cfg.play.green_meter not in GREEN_METERS:
+        raise ConfigError(f"play.green_meter must be one of {', '.join(GREEN_METERS)}, got {cfg.play.green_meter!r}")
     if cfg.play.practice_loop not in PRACTICE_LOOPS:
         loops = ", ".join(PRACTICE_LOOPS)
         raise ConfigError(f"play.practice_loop must be one of {loops}, got {cfg.play.practice_loop!r}")

@@ -134,6 +134,7 @@ class PhysicsParams:
 PRACTICE_LOOPS = ("broyden", "lsq")
 MISMATCH_LEVELS = ("none", "mild", "realistic", "severe")  # mjgolf.world.perturbation.LEVELS
 SHOTS = ("fly", "roll")
+GREEN_METERS = ("stimpmeter", "pelzmeter")  # mjgolf.practice.meter.METERS
 
 
 @dataclass(frozen=True)
@@ -172,6 +173,8 @@ class PlayParams:
     # the largest planned peak over the drives (mjgolf.robot.plancheck) a chosen shot's stroke may have: a candidate
     # whose stroke plans above it is refused (RollInPlanner.choose); 0 leaves the drives unchecked
     drive_margin: float = 0.0
+    # the green-speed meter whose reading ``swing+read`` plans with, one of GREEN_METERS (mjgolf.practice.meter)
+    green_meter: str = "pelzmeter"
 
 
 # fields added after configs with caches existed: they leave the key while they have their defaults
@@ -184,6 +187,7 @@ _KEY_OPTIONAL = (
     ("robot", "velocity_filter_hz"),
     ("physics", "rolling_law"),
     ("play", "drive_margin"),
+    ("play", "green_meter"),
 )
 
 

@@ -3,6 +3,8 @@ r"""The datasheet mode's methods: a whole-arm swing within the iiwa 14 datasheet
 ``swing``: the direct-shooting :math:`v_0` to the hole, the command :math:`c = f^{-1}(v_0)` of the
 swing's fitted sysid model (`mjgolf.sysid.swingfit`), then the stroke of `mjgolf.robot.stroke` from home:
 approach, hold, swing, follow-through, all executed by the actuators under the datasheet force ranges.
+``swing+read`` (golf mode): the same, planned on the green's speed of the day as the ``play.green_meter``'s
+test reads it on the trial's practice green (`mjgolf.practice.meter`), with no practice swing.
 ``swing-nominal``: the same with :math:`c = v_0` (the impulse law alone, no sysid).
 
 The method steps the trial's simulation until the ball has left the face (the launch) and hands the
@@ -19,12 +21,15 @@ import time
 import mujoco
 import numpy as np
 
+from mjgolf.aim.planner import planner_for
 from mjgolf.aim.rollin import RollInPlanner
+from mjgolf.aim.shoot import Shooter
 from mjgolf.cache import cache_dir
-from mjgolf.config import Config
+from mjgolf.config import Config, override
 from mjgolf.errors import PreHitInfeasible
 from mjgolf.methods.base import Launch, Method, TrialContext, vec
 from mjgolf.methods.greenpractice import plan_shot, practise
+from mjgolf.practice.meter import get_meter, read_green
 from mjgolf.robot.limits import LimitMonitor, touching
 from mjgolf.robot.modes import robot_mode
 from mjgolf.robot.plancheck import drive_law
@@ -32,13 +37,16 @@ from mjgolf.robot.stroke import StrokePlan, stroke_for
 from mjgolf.scene.build import ball_start
 from mjgolf.sysid.swingfit import FILE as SWING_FILE
 from mjgolf.sysid.swingfit import swing_model
+from mjgolf.trial.golfrecord import GreenReadInfo
 from mjgolf.trial.record import ShotInfo, SwingInfo
 from mjgolf.world import perturbation as world
+from mjgolf.world import placement
 from mjgolf.world.apply import ServoNoise
 
 __all__ = ["METHODS", "SEPARATED_STEPS", "StrokeRunner"]
 
 SEPARATED_STEPS = 4  # steps without face contact after which the ball has left the face
+METER_STREAM = 5  # `mjgolf.world.placement.placement_rng` stream of the green meter's release scatter
 
 
 class StrokeRunner:
@@ -100,20 +108,33 @@ class StrokeRunner:
         return v
 
 
-def _run(ctx: TrialContext, corrected: bool, practice: bool = False) -> Launch:
+def _green_read(ctx: TrialContext) -> tuple[Shooter | RollInPlanner, GreenReadInfo]:
+    """The planner on the green's speed as the meter reads it in the trial's world (`mjgolf.practice.meter`)."""
+    cfg, p = ctx.cfg, ctx.perturbation
+    rng = placement.placement_rng(p, METER_STREAM) if p is not None else ctx.rng
+    r = read_green(cfg, ctx.judge_cfg, get_meter(cfg.play.green_meter), rng)
+    read = override(cfg, {"terrain.rolling_friction": cfg.terrain.rolling_friction * r.factor})
+    return planner_for(read), GreenReadInfo(r.meter, r.lengths, r.reading, r.distance_model, r.factor)
+
+
+def _run(ctx: TrialContext, corrected: bool, practice: bool = False, read: bool = False) -> Launch:
     cfg = ctx.cfg
     t0 = time.perf_counter()
     choice = None
+    shooter, green_read = _green_read(ctx) if read else (ctx.shooter, None)
+    if read:
+        ctx.timings["green_read"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
     # a face with friction spins the ball, and the roll-in planner flies and bounces that spin
-    spin = swing_model(cfg).spin_law() if corrected and isinstance(ctx.shooter, RollInPlanner) else None
+    spin = swing_model(cfg).spin_law() if corrected and isinstance(shooter, RollInPlanner) else None
     st = stroke_for(cfg)
     q_home = ctx.data.qpos[st.limits.qpos_adr].copy()
     if practice or not corrected:
-        sol = ctx.shooter.solve(ball_start(cfg), ctx.scene.hole_pos, spin)
+        sol = shooter.solve(ball_start(cfg), ctx.scene.hole_pos, spin)
     else:  # chosen for the strike's scatter as the swing model knows it (its training residual)
         sm = swing_model(cfg)
         drives = drive_law(st, sm.invert, q_home)
-        sol, choice = plan_shot(ctx.shooter, ball_start(cfg), ctx.scene.hole_pos, sm.rms, spin, drives)
+        sol, choice = plan_shot(shooter, ball_start(cfg), ctx.scene.hole_pos, sm.rms, spin, drives)
     v0 = np.asarray(sol.v0, float)
     command = swing_model(cfg).invert(v0) if corrected else v0
     ctx.timings["shoot_sysid"] = time.perf_counter() - t0
@@ -154,6 +175,7 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False) -> Launch:
             peak_base_accel_ratio=monitor.base_accel_ratio if monitor.drives else None,
             green_practice=outcome.info if outcome is not None else None,
             shot_choice=choice,
+            green_read=green_read,
         )
 
     return Launch(
@@ -163,6 +185,10 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False) -> Launch:
 
 def _swing(ctx: TrialContext) -> Launch:
     return _run(ctx, corrected=True)
+
+
+def _read(ctx: TrialContext) -> Launch:
+    return _run(ctx, corrected=True, read=True)
 
 
 def _nominal(ctx: TrialContext) -> Launch:
@@ -196,6 +222,15 @@ METHODS = (
         "Golf-mode swing after practice swings on the practice green: the launch bias and the green's speed read "
         "(robot.limits=golf).",
         _practice,
+        prepare=_prepare,
+        artefacts=lambda cfg: [cache_dir(cfg) / SWING_FILE],
+        modes=("golf",),
+    ),
+    Method(
+        "swing+read",
+        "Golf-mode swing planned on the green's speed of the day, read by the green meter's test on the practice "
+        "green (play.green_meter), with no practice swing (robot.limits=golf).",
+        _read,
         prepare=_prepare,
         artefacts=lambda cfg: [cache_dir(cfg) / SWING_FILE],
         modes=("golf",),

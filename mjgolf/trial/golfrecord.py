@@ -36,6 +36,17 @@ class GreenPracticeInfo:
 
 
 @dataclass(frozen=True)
+class GreenReadInfo:
+    """The green-speed meter's test before the shot (`mjgolf.practice.meter`): its rolls and the factor read."""
+
+    meter: str
+    lengths: tuple[float, ...]  # m, each roll in the world, the first series then the second
+    reading: float  # m, the mean of the two series
+    distance_model: float  # m, the model's green from the same release
+    green_factor: float  # the world green's rolling resistance over the model's, as read
+
+
+@dataclass(frozen=True)
 class ShotCandidateInfo:
     elevation: float  # deg
     v0: Vec3  # m/s

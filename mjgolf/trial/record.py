@@ -27,7 +27,7 @@ import numpy as np
 
 from mjgolf.errors import RecordError
 from mjgolf.trial.codec import _decode, _encode, _vec
-from mjgolf.trial.golfrecord import GreenPracticeInfo, ShotChoiceInfo
+from mjgolf.trial.golfrecord import GreenPracticeInfo, GreenReadInfo, ShotChoiceInfo
 
 __all__ = [
     "BAD_STRIKE_SPEED",
@@ -278,6 +278,8 @@ class SwingInfo:
     green_practice: GreenPracticeInfo | None = _omit_none()
     # the shot chosen among the candidates for its chance under the strike's scatter (`mjgolf.aim.choice`)
     shot_choice: ShotChoiceInfo | None = _omit_none()
+    # the green-speed meter's test before the shot (``swing+read``, `mjgolf.practice.meter`)
+    green_read: GreenReadInfo | None = _omit_none()
 
 
 @dataclass(frozen=True)
