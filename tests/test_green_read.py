@@ -7,6 +7,7 @@ import dataclasses
 import pytest
 
 from experiments.golf import green_read as gr
+from experiments.golf import speed_bias as sb
 from mjgolf.config import get_preset
 from mjgolf.trial.play import run
 from mjgolf.world import perturbation as world
@@ -39,5 +40,5 @@ def test_the_table_counts_each_error_and_strike():
     assert lines[1].startswith("| +0.0 % | the trial's own | 1/3")
     assert lines[2].startswith("| +2.5 % | perfect | 2/3") and lines[3].startswith("| +2.5 % | the trial's own | 1/3")
     assert "holed 1/3" in text
-    assert gr.floats_within("0,0.025", -0.5, 0.5) == (0.0, 0.025)
-    assert gr.floats_within("0.7", -0.5, 0.5) is None and gr.floats_within("a", -0.5, 0.5) is None
+    assert sb.floats_within("0,0.025", -0.5, 0.5) == (0.0, 0.025)
+    assert sb.floats_within("0.7", -0.5, 0.5) is None and sb.floats_within("a", -0.5, 0.5) is None

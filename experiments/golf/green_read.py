@@ -22,7 +22,6 @@ holds the table.
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,7 +30,7 @@ import numpy as np
 
 from experiments.golf.green_speed import Run
 from experiments.golf.shot_ceiling import NEAR, SLOW
-from experiments.golf.speed_bias import floats_within, planner_config, replay, report, resumable
+from experiments.golf.speed_bias import option_floats, planner_config, replay, report, resumable
 from mjgolf.aim.planner import planner_for
 from mjgolf.config import Config, override
 from mjgolf.run.stats import wilson_interval
@@ -118,9 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("runs/golf-read"))
     args = ap.parse_args(argv)
-    errs = floats_within(args.errors, -0.5, 0.5)
+    errs = option_floats("green_read", "--errors", args.errors, -0.5, 0.5, "fractions")
     if errs is None:
-        print(f"green_read: error: --errors must be fractions in (-0.5, 0.5), got {args.errors!r}", file=sys.stderr)
         return 2
 
     def call(run: Run) -> list[Read]:

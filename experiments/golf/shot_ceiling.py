@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments.golf.green_speed import Run
-from experiments.golf.speed_bias import StudyFolderError, floats_within, planner_config, replay, report, resumable
+from experiments.golf.speed_bias import StudyFolderError, option_floats, planner_config, replay, report, resumable
 from mjgolf.aim.planner import planner_for
 from mjgolf.config import Config
 from mjgolf.run.stats import wilson_interval
@@ -127,9 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("runs/golf-ceiling"))
     args = ap.parse_args(argv)
-    els = floats_within(args.elevations, 0.0, 90.0)
+    els = option_floats("shot_ceiling", "--elevations", args.elevations, 0.0, 90.0, "degrees")
     if els is None:
-        print(f"shot_ceiling: error: --elevations must be degrees in (0, 90), got {args.elevations!r}", file=sys.stderr)
         return 2
 
     def call(run: Run) -> list[Ceiling]:

@@ -205,6 +205,14 @@ def floats_within(text: str, lo: float, hi: float) -> tuple[float, ...] | None:
     return values if values and all(lo < x < hi for x in values) else None
 
 
+def option_floats(prog: str, option: str, text: str, lo: float, hi: float, what: str) -> tuple[float, ...] | None:
+    """`floats_within` of an option's `text`; None after one line on stderr naming the option and the range."""
+    values = floats_within(text, lo, hi)
+    if values is None:
+        print(f"{prog}: error: {option} must be {what} in ({lo:g}, {hi:g}), got {text!r}", file=sys.stderr)
+    return values
+
+
 def report(
     prog: str, folder: Path, method: str, out: Path, call: Callable[[Run], list[Any]], title: str, render: Callable
 ) -> int:
@@ -231,9 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.launch not in LAUNCHES:
         print(f"speed_bias: error: --launch must be one of {', '.join(LAUNCHES)}, got {args.launch!r}", file=sys.stderr)
         return 2
-    biases = floats_within(args.biases, -0.5, 0.5)
+    biases = option_floats("speed_bias", "--biases", args.biases, -0.5, 0.5, "fractions")
     if biases is None:
-        print(f"speed_bias: error: --biases must be fractions in (-0.5, 0.5), got {args.biases!r}", file=sys.stderr)
         return 2
 
     def call(run: Run) -> list[Replay]:
