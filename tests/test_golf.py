@@ -48,7 +48,8 @@ def test_golf_preset_composes_the_pieces(cfg):
     reg = get_preset("regulation")
     assert (cfg.ball, cfg.hole, cfg.terrain, cfg.physics) == (reg.ball, reg.hole, reg.terrain, reg.physics)
     assert cfg.robot.limits == "golf" and cfg.play.mismatch == "realistic" and cfg.play.oracle_world
-    assert get_method("best", cfg).name == "swing" and get_method("best+practice", cfg).name == "swing+practice"
+    assert get_method("best", cfg).name == "swing+read+rehearse"
+    assert get_method("best+practice", cfg).name == "swing+practice"
     # the new fields leave the other presets' keys (and caches) as they were
     assert get_preset("paper").key() == "35b014c9b654"
     assert get_preset("regulation").key() == "dd5c2c4fbb11"

@@ -5,7 +5,8 @@ that module and naming it in `METHODS` below. Each method says which robot modes
 (`Method.modes`, `mjgolf.robot.modes`). An alias names a method: ``best`` and ``best+practice`` are the
 preset's (``play.best``, ``play.best_practice``: on ``regulation`` the court-band local model
 ``local+yaw``, since the paper preset's ``forward+yaw`` cannot follow the heavier ball's strike
-response, docs/regulation.md), a robot mode may replace them (``datasheet``: ``best`` is ``swing``), and
+response, docs/regulation.md), a robot mode may replace them (``datasheet``: ``best`` is ``swing``; ``golf``:
+``swing+read+rehearse`` and ``swing+practice``), and
 ``best+dr`` (``forward+yaw+dr``, `mjgolf.methods.robust`) is ``forward+yaw`` with a forward model fitted
 on strikes in randomised worlds.
 """

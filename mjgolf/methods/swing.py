@@ -5,6 +5,8 @@ swing's fitted sysid model (`mjgolf.sysid.swingfit`), then the stroke of `mjgolf
 approach, hold, swing, follow-through, all executed by the actuators under the datasheet force ranges.
 ``swing+read`` (golf mode): the same, planned on the green's speed of the day as the ``play.green_meter``'s
 test reads it on the trial's practice green (`mjgolf.practice.meter`), with no practice swing.
+``swing+read+rehearse`` (golf mode): ``swing+read`` with the arm's drive gains read first by a ball-less
+rehearsal of the stroke, from the joint encoders (`mjgolf.robot.rehearse`), and the feed-forward corrected for them.
 ``swing-nominal``: the same with :math:`c = v_0` (the impulse law alone, no sysid).
 
 The method steps the trial's simulation until the ball has left the face (the launch) and hands the
@@ -33,11 +35,12 @@ from mjgolf.practice.meter import get_meter, read_green
 from mjgolf.robot.limits import LimitMonitor, touching
 from mjgolf.robot.modes import robot_mode
 from mjgolf.robot.plancheck import drive_law
-from mjgolf.robot.stroke import StrokePlan, stroke_for
+from mjgolf.robot.rehearse import REHEARSAL_STREAM, corrected_plan, rehearse
+from mjgolf.robot.stroke import Stroke, StrokePlan, stroke_for
 from mjgolf.scene.build import ball_start
 from mjgolf.sysid.swingfit import FILE as SWING_FILE
 from mjgolf.sysid.swingfit import swing_model
-from mjgolf.trial.golfrecord import GreenReadInfo
+from mjgolf.trial.golfrecord import GreenReadInfo, RehearsalInfo
 from mjgolf.trial.record import ShotInfo, SwingInfo
 from mjgolf.world import perturbation as world
 from mjgolf.world import placement
@@ -117,7 +120,18 @@ def _green_read(ctx: TrialContext) -> tuple[Shooter | RollInPlanner, GreenReadIn
     return planner_for(read), GreenReadInfo(r.meter, r.lengths, r.reading, r.distance_model, r.factor)
 
 
-def _run(ctx: TrialContext, corrected: bool, practice: bool = False, read: bool = False) -> Launch:
+def _rehearsed(ctx: TrialContext, st: Stroke, plan: StrokePlan, q_home: np.ndarray) -> tuple[StrokePlan, RehearsalInfo]:
+    """`plan` corrected for the arm's drive gains that a ball-less rehearsal in the trial's world reads."""
+    p = ctx.perturbation
+    rng = placement.placement_rng(p, REHEARSAL_STREAM) if p is not None else ctx.rng
+    p = p if p is not None else world.Perturbation.identity(ctx.cfg)  # the model's own world: exact sensors
+    r = rehearse(st, plan, ctx.scene.model, q_home, p, rng, ctx.cfg.robot.velocity_filter_hz)
+    return corrected_plan(st, plan, r.gains), RehearsalInfo(r.gains, r.residual, r.steps)
+
+
+def _run(
+    ctx: TrialContext, corrected: bool, practice: bool = False, read: bool = False, rehearsal: bool = False
+) -> Launch:
     cfg = ctx.cfg
     t0 = time.perf_counter()
     choice = None
@@ -148,6 +162,11 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False, read: bool 
     t1 = time.perf_counter()
     plan = st.plan(command, q_start=q_home)
     ctx.timings["stroke_plan"] = time.perf_counter() - t1
+    rehearsed = None
+    if rehearsal:
+        t_r = time.perf_counter()
+        plan, rehearsed = _rehearsed(ctx, st, plan, q_home)
+        ctx.timings["rehearsal"] = time.perf_counter() - t_r
     t2 = time.perf_counter()
     monitor = LimitMonitor(ctx.scene.model, st.limits, drives=robot_mode(cfg).drives)
     if outcome is not None:  # the practice swings count in the verdict
@@ -176,6 +195,7 @@ def _run(ctx: TrialContext, corrected: bool, practice: bool = False, read: bool 
             green_practice=outcome.info if outcome is not None else None,
             shot_choice=choice,
             green_read=green_read,
+            rehearsal=rehearsed,
         )
 
     return Launch(
@@ -189,6 +209,10 @@ def _swing(ctx: TrialContext) -> Launch:
 
 def _read(ctx: TrialContext) -> Launch:
     return _run(ctx, corrected=True, read=True)
+
+
+def _read_rehearse(ctx: TrialContext) -> Launch:
+    return _run(ctx, corrected=True, read=True, rehearsal=True)
 
 
 def _nominal(ctx: TrialContext) -> Launch:
@@ -231,6 +255,15 @@ METHODS = (
         "Golf-mode swing planned on the green's speed of the day, read by the green meter's test on the practice "
         "green (play.green_meter), with no practice swing (robot.limits=golf).",
         _read,
+        prepare=_prepare,
+        artefacts=lambda cfg: [cache_dir(cfg) / SWING_FILE],
+        modes=("golf",),
+    ),
+    Method(
+        "swing+read+rehearse",
+        "Golf-mode swing+read with the arm's drive gains read by a ball-less rehearsal of the stroke from the joint "
+        "encoders, and the feed-forward corrected for them; no practice swing (robot.limits=golf).",
+        _read_rehearse,
         prepare=_prepare,
         artefacts=lambda cfg: [cache_dir(cfg) / SWING_FILE],
         modes=("golf",),

@@ -131,7 +131,8 @@ MODES: Mapping[str, RobotMode] = MappingProxyType(
             strike_ground=True,
             limited=True,
             default_methods=("oracle", "best", "best+practice"),
-            aliases={"best": "swing", "best+practice": "swing+practice"},
+            # best: no practice shot; the green read by a meter, the drives by a ball-less rehearsal (docs/golf.md)
+            aliases={"best": "swing+read+rehearse", "best+practice": "swing+practice"},
             world_sets=False,
             strike_dataset=(
                 "robot.limits=golf has no two-joint strike dataset; its swing model (mjgolf.sysid.swingfit) "

@@ -5,7 +5,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["GreenPracticeInfo", "GreenSwingInfo", "ShotCandidateInfo", "ShotChoiceInfo"]
+__all__ = [
+    "GreenPracticeInfo",
+    "GreenReadInfo",
+    "GreenSwingInfo",
+    "RehearsalInfo",
+    "ShotCandidateInfo",
+    "ShotChoiceInfo",
+]
 
 Vec3 = tuple[float, float, float]
 
@@ -44,6 +51,15 @@ class GreenReadInfo:
     reading: float  # m, the mean of the two series
     distance_model: float  # m, the model's green from the same release
     green_factor: float  # the world green's rolling resistance over the model's, as read
+
+
+@dataclass(frozen=True)
+class RehearsalInfo:
+    """The ball-less rehearsal of the stroke (`mjgolf.robot.rehearse`): the arm's drive gains its encoders read."""
+
+    gains: tuple[float, ...]  # actuator1..7, the gain read over the nominal
+    residual: float  # rad, rms of the encoders' log less the fitted model's
+    steps: int  # steps logged
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ import numpy as np
 
 from mjgolf.errors import RecordError
 from mjgolf.trial.codec import _decode, _encode, _vec
-from mjgolf.trial.golfrecord import GreenPracticeInfo, GreenReadInfo, ShotChoiceInfo
+from mjgolf.trial.golfrecord import GreenPracticeInfo, GreenReadInfo, RehearsalInfo, ShotChoiceInfo
 
 __all__ = [
     "BAD_STRIKE_SPEED",
@@ -280,6 +280,8 @@ class SwingInfo:
     shot_choice: ShotChoiceInfo | None = _omit_none()
     # the green-speed meter's test before the shot (``swing+read``, `mjgolf.practice.meter`)
     green_read: GreenReadInfo | None = _omit_none()
+    # the ball-less rehearsal that read the arm's drive gains (``+rehearse``, `mjgolf.robot.rehearse`)
+    rehearsal: RehearsalInfo | None = _omit_none()
 
 
 @dataclass(frozen=True)

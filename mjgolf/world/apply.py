@@ -183,10 +183,12 @@ class ServoNoise:
         h = float(model.opt.timestep)
         self.beta = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * h) if cutoff_hz > 0 else 1.0
         self.qd_filtered: np.ndarray | None = None
+        self.reading: tuple[np.ndarray, np.ndarray] | None = None
 
     def __call__(self, data: mujoco.MjData, ctrl: np.ndarray) -> np.ndarray:
         ctrl = np.asarray(ctrl, float)
         if not self.active:
+            self.reading = (data.qpos[self.qadr].copy(), data.qvel[self.dadr].copy())
             return ctrl.copy()
         q, qd = data.qpos[self.qadr], data.qvel[self.dadr]
         qm = q + self.p.q_noise * self.rng.standard_normal(self.n)
@@ -195,6 +197,7 @@ class ServoNoise:
             prev = self.qd_filtered
             self.qd_filtered = qdm.copy() if prev is None else prev + self.beta * (qdm - prev)
             qdm = self.qd_filtered
+        self.reading = (qm, qdm)  # what the drive measured this step: joint positions and velocities
         return ctrl + (self.b1 * (qm - q) + self.b2 * (qdm - qd)) / self.g0
 
 
